@@ -1,0 +1,245 @@
+/*
+ * svsdp_plant.h - non-linear simulator of the SvSDP cylinder drive (C ABI).
+ *
+ * The equations are in docs/plant-model.md. The split follows MuJoCo:
+ *   svsdp_plant_params_t  raw parameters (SI units, gauge pressures), filled
+ *                         by the caller, e.g. from configs/plant.yaml;
+ *   svsdp_plant_model_t   constant model: validated parameters plus derived
+ *                         constants, made once by svsdp_plant_create();
+ *   svsdp_plant_state_t   mutable state plus the outputs of the last step.
+ * The caller owns all three (fixed layout, no allocation anywhere), so one
+ * model can drive any number of states.
+ *
+ * Return codes: SVSDP_PLANT_OK (0) or a negative SVSDP_PLANT_E_* value.
+ * Nothing here keeps global state; all functions are reentrant.
+ */
+#ifndef SVSDP_PLANT_H
+#define SVSDP_PLANT_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum {
+    SVSDP_PLANT_OK = 0,
+    SVSDP_PLANT_E_NULL = -2,      /* a required pointer was NULL */
+    SVSDP_PLANT_E_PARAM = -3,     /* a parameter is out of range (see err) */
+    SVSDP_PLANT_E_INPUT = -4,     /* an input is NaN/inf or out of range */
+    SVSDP_PLANT_E_STEP = -5,      /* dt_s <= 0, non-finite or > max step */
+    SVSDP_PLANT_E_DIVERGED = -6   /* the step produced a non-finite state */
+};
+
+#define SVSDP_PLANT_VALVE_TABLE_POINTS 11
+
+/* Raw parameters. Every field is a double so that the parameter table below
+ * can address them by offset. Names match configs/plant.yaml. */
+typedef struct {
+    /* cylinder */
+    double piston_diameter_m;
+    double rod_diameter_m;
+    double stroke_m;
+    double dead_volume_a_m3;          /* VA at x = 0 */
+    double dead_volume_b_m3;          /* VB at x = stroke */
+    double cylinder_leakage_m3psPa;   /* A -> B */
+    double end_stop_stiffness_Npm;
+    double end_stop_damping_Nspm;
+    /* mechanics */
+    double moving_mass_kg;
+    double coulomb_friction_N;
+    double stribeck_friction_N;       /* peak static friction, >= Coulomb */
+    double stribeck_velocity_mps;
+    double viscous_friction_Nspm;
+    double friction_tanh_gain_spm;
+    /* fluid */
+    double bulk_modulus_oil_Pa;
+    double air_fraction;              /* volume fraction at p_atm, 1 */
+    double polytropic_index;          /* 1 */
+    double atmospheric_pressure_Pa;   /* absolute */
+    double tank_pressure_Pa;          /* gauge */
+    double min_absolute_pressure_Pa;  /* vapour floor, absolute */
+    /* pumps */
+    double p1_displacement_m3prad;
+    double p2_displacement_m3prad;
+    double p3_displacement_m3prad;
+    double p1_leakage_m3psPa;
+    double p2_leakage_m3psPa;
+    double p3_leakage_m3psPa;
+    double manifold_volume_p2_m3;
+    /* check valves (CVAP21, CVT2, ACVA, ACVB) */
+    double check_cracking_pressure_Pa;
+    double check_full_open_pressure_Pa;
+    double check_flow_coefficient;    /* m^3/(s Pa^0.5) */
+    /* relief valves */
+    double relief_setting_Pa;         /* above tank */
+    double relief_flow_gain_m3psPa;
+    /* proportional valves AV, BV */
+    double valve_flow_coefficient;    /* m^3/(s Pa^0.5), fully open */
+    double valve_opening_at_command[SVSDP_PLANT_VALVE_TABLE_POINTS]; /* 1 */
+    double valve_natural_frequency_radps;
+    double valve_damping;             /* 1 */
+    double valve_laminar_pressure_Pa;
+    /* drive */
+    double drive_speed_limit_radps;
+    double drive_acceleration_limit_radps2;
+    double drive_natural_frequency_radps;
+    double drive_damping;             /* 1 */
+    double drive_inertia_kgm2;
+    double drive_torque_limit_Nm;
+    double drive_winding_resistance_ohm;
+    double drive_torque_constant_NmpA;
+    /* integration */
+    double integration_step_s;        /* the step the harness uses */
+} svsdp_plant_params_t;
+
+/* One row of the parameter table: the YAML key, its unit, its valid range
+ * (inclusive) and where it sits in svsdp_plant_params_t. */
+typedef struct {
+    const char *name;     /* dotted YAML key, e.g. "cylinder.piston_diameter" */
+    const char *unit;     /* SI unit as written in the YAML, e.g. "m^3/rad" */
+    double min, max;      /* inclusive range checked by svsdp_plant_create */
+    size_t offset;        /* byte offset of the first double in the params */
+    size_t count;         /* number of doubles (1, or the table length) */
+} svsdp_plant_param_info_t;
+
+/* Number of rows in the parameter table. Cost O(1). */
+size_t svsdp_plant_param_count(void);
+/* Row i (0 <= i < count), or NULL. Cost O(1). */
+const svsdp_plant_param_info_t *svsdp_plant_param_info(size_t i);
+
+/* Constant model: the validated parameters plus derived constants. */
+typedef struct {
+    svsdp_plant_params_t p;
+    double area_a_m2;              /* Ap */
+    double area_b_m2;              /* Ar, annulus */
+    double area_ratio;             /* alpha = Ar/Ap */
+} svsdp_plant_model_t;
+
+/* Inputs held over one step. */
+typedef struct {
+    double wm_ref_radps;   /* drive speed reference, clamped to the limit */
+    double valve_a_cmd;    /* AV command, 1, [0, 1] (clamped, flagged) */
+    double valve_b_cmd;    /* BV command, 1, [0, 1] (clamped, flagged) */
+    double load_force_N;   /* external force, positive against extension */
+} svsdp_plant_inputs_t;
+
+/* Outputs, recomputed by reset and by every successful step. Flows in m^3/s
+ * with the sign of the arrow in docs/plant-model.md. */
+typedef struct {
+    double t_s;
+    double x_m, xdot_mps, xddot_mps2;
+    double pA_Pa, pB_Pa, pm2_Pa;
+    double wm_radps, wm_dot_radps2;
+    double q_p1_m3ps;        /* P1 into A */
+    double q_p2_m3ps;        /* P2 into m2 */
+    double q_p3_m3ps;        /* P3 out of B */
+    double q_cvap21_m3ps;    /* m2 -> A (P2 delivering) */
+    double q_cvt2_m3ps;      /* T -> m2 (P2 idling) */
+    double q_acva_m3ps;      /* anti-cavitation T -> A */
+    double q_acvb_m3ps;      /* anti-cavitation T -> B */
+    double q_rva_m3ps;       /* relief A -> T */
+    double q_rvb_m3ps;       /* relief B -> T */
+    double q_av_m3ps;        /* proportional valve A -> T */
+    double q_bv_m3ps;        /* proportional valve B -> T */
+    double q_leak_ab_m3ps;   /* cylinder leakage A -> B */
+    double valve_a_opening;  /* 1, after the characteristic table */
+    double valve_b_opening;
+    double friction_force_N;
+    double pump_torque_Nm;   /* T_p, eq. 28-29 */
+    double motor_torque_Nm;  /* J w' + T_p */
+    double copper_loss_W;    /* eq. 30-31 */
+    double beta_a_Pa, beta_b_Pa; /* effective bulk moduli */
+    /* flags of the last step: 1 when the condition occurred */
+    int speed_ref_clamped;
+    int valve_cmd_clamped;
+    int drive_limited;       /* acceleration or torque bound active */
+    int end_stop_contact;
+} svsdp_plant_outputs_t;
+
+#define SVSDP_PLANT_NSTATE 11
+
+/* Mutable state. Section "integrated": the ODE state; "counters": totals
+ * since reset; "out": computed from the state by reset/step. */
+typedef struct {
+    double t_s;
+    /* integrated: x, v, pA, pB, pm2, yA, yA', yB, yB', w, a */
+    double s[SVSDP_PLANT_NSTATE];
+    /* counters */
+    long steps;
+    long cavitation_events;  /* pressure raised to the vapour floor */
+    svsdp_plant_outputs_t out;
+} svsdp_plant_state_t;
+
+/* Index of each integrated state in svsdp_plant_state_t.s */
+enum {
+    SVSDP_PLANT_X = 0, SVSDP_PLANT_V, SVSDP_PLANT_PA, SVSDP_PLANT_PB,
+    SVSDP_PLANT_PM2, SVSDP_PLANT_YA, SVSDP_PLANT_YA_DOT, SVSDP_PLANT_YB,
+    SVSDP_PLANT_YB_DOT, SVSDP_PLANT_W, SVSDP_PLANT_A
+};
+
+/* Validate params and build the model. On SVSDP_PLANT_E_PARAM a message
+ * naming the parameter, its value and the expected range and unit is written
+ * to err (NUL-terminated, truncated to err_size; err may be NULL).
+ * Cost: O(parameters). */
+int svsdp_plant_create(svsdp_plant_model_t *model,
+                       const svsdp_plant_params_t *params,
+                       char *err, size_t err_size);
+
+/* Put the plant at rest at x_m (within the stroke) with chamber pressures
+ * pA_Pa, pB_Pa (gauge, above the vapour floor); see docs "Reset".
+ * Returns SVSDP_PLANT_E_INPUT (state untouched) when out of range. */
+int svsdp_plant_reset(const svsdp_plant_model_t *model,
+                      svsdp_plant_state_t *state,
+                      double x_m, double pA_Pa, double pB_Pa);
+
+/* Advance by dt_s (0 < dt_s <= 2.5e-4 s) with inputs held constant.
+ * Cost: one manifold Newton solve (typ. 3-6 iterations) plus four RK4
+ * derivative evaluations; no allocation. On any error the state is left
+ * unchanged: SVSDP_PLANT_E_INPUT for a NaN/inf input, SVSDP_PLANT_E_STEP for a
+ * bad dt_s, SVSDP_PLANT_E_DIVERGED if the result is not finite. */
+int svsdp_plant_step(const svsdp_plant_model_t *model,
+                     svsdp_plant_state_t *state,
+                     const svsdp_plant_inputs_t *inputs, double dt_s);
+
+#define SVSDP_PLANT_MAX_STEP_S 2.5e-4
+
+/* Run n_steps steps of dt_s, step k with inputs[k]; after every
+ * log_every-th step the outputs are copied to log[k / log_every] (log may be
+ * NULL; it must hold n_steps / log_every entries). Stops at the first error
+ * and returns it; *done_steps (may be NULL) says how many steps succeeded.
+ * Cost: n_steps x svsdp_plant_step. */
+int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                        const svsdp_plant_inputs_t *inputs, long n_steps, double dt_s,
+                        svsdp_plant_outputs_t *log, long log_every, long *done_steps);
+
+/* Linear model of docs/plant-model.md "Linearisation".
+ * States [x, v, pA, pB, w, a, QAV, QAV', QBV, QBV'], inputs [w_ref, QAV_ref,
+ * QBV_ref], outputs [x, pA, pB]; row-major. */
+#define SVSDP_PLANT_LIN_NX 10
+#define SVSDP_PLANT_LIN_NU 3
+#define SVSDP_PLANT_LIN_NY 3
+typedef struct {
+    double A[SVSDP_PLANT_LIN_NX][SVSDP_PLANT_LIN_NX];
+    double B[SVSDP_PLANT_LIN_NX][SVSDP_PLANT_LIN_NU];
+    double C[SVSDP_PLANT_LIN_NY][SVSDP_PLANT_LIN_NX];
+    double D[SVSDP_PLANT_LIN_NY][SVSDP_PLANT_LIN_NU];
+    double beta_Pa;              /* bulk modulus used, beta(p0) */
+    double volume_a_m3, volume_b_m3;
+    double natural_frequency_Hz; /* sqrt(beta/m (Ap^2/VA + Ar^2/VB))/(2 pi) */
+} svsdp_plant_linear_t;
+
+/* Linearise at position x_m (within the stroke), both chambers at p0_Pa
+ * (gauge, above the vapour floor), direction +1 (P2 on, w >= 0) or -1.
+ * Returns SVSDP_PLANT_E_INPUT for an operating point out of range. O(1). */
+int svsdp_plant_linearize(const svsdp_plant_model_t *model, double x_m,
+                          double p0_Pa, int direction,
+                          svsdp_plant_linear_t *lin);
+
+/* Effective bulk modulus at gauge pressure p_Pa (docs: beta(p)). O(1). */
+double svsdp_plant_bulk_modulus(const svsdp_plant_model_t *model, double p_Pa);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SVSDP_PLANT_H */

@@ -1,0 +1,96 @@
+// Component laws of docs/plant-model.md ("Component laws"), header-only so
+// the derivative evaluation inlines them.
+#ifndef SVSDP_PLANT_COMPONENTS_HPP
+#define SVSDP_PLANT_COMPONENTS_HPP
+
+#include <cmath>
+
+#include "svsdp_plant.h"
+
+namespace svsdp {
+
+// Effective bulk modulus with entrained air; p_Pa gauge.
+inline double bulk_modulus(const svsdp_plant_params_t &p, double p_Pa) {
+    const double pabs = p_Pa + p.atmospheric_pressure_Pa;
+    const double ratio = pabs / p.atmospheric_pressure_Pa;
+    const double air = ((1.0 - p.air_fraction) / p.air_fraction *
+                            std::pow(ratio, 1.0 / p.polytropic_index) + 1.0) *
+                       p.polytropic_index * pabs;
+    return 1.0 / (1.0 / p.bulk_modulus_oil_Pa + 1.0 / air);
+}
+
+// Orifice root, laminar below dp_t: dp / (dp^2 + dp_t^2)^(1/4).
+inline double sqrt_reg(double dp, double dp_t) {
+    return dp / std::sqrt(std::sqrt(dp * dp + dp_t * dp_t));
+}
+
+// C1 opening ramp of a check valve over [crack, full].
+inline double check_opening(const svsdp_plant_params_t &p, double dp) {
+    const double z = (dp - p.check_cracking_pressure_Pa) /
+                     (p.check_full_open_pressure_Pa - p.check_cracking_pressure_Pa);
+    if (z <= 0.0) return 0.0;
+    if (z >= 1.0) return 1.0;
+    return z * z * (3.0 - 2.0 * z);
+}
+
+// Check valve flow inlet -> outlet for dp = p_in - p_out; never negative.
+inline double check_flow(const svsdp_plant_params_t &p, double dp) {
+    const double s = check_opening(p, dp);
+    return s > 0.0 ? p.check_flow_coefficient * s * std::sqrt(dp) : 0.0;
+}
+
+// d(check_flow)/d(dp), for the manifold Newton solve.
+inline double check_flow_slope(const svsdp_plant_params_t &p, double dp) {
+    const double span = p.check_full_open_pressure_Pa - p.check_cracking_pressure_Pa;
+    const double z = (dp - p.check_cracking_pressure_Pa) / span;
+    if (z <= 0.0) return 0.0;
+    const double r = std::sqrt(dp);
+    if (z >= 1.0) return p.check_flow_coefficient * 0.5 / r;
+    const double s = z * z * (3.0 - 2.0 * z);
+    const double ds = 6.0 * z * (1.0 - z) / span;
+    return p.check_flow_coefficient * (ds * r + s * 0.5 / r);
+}
+
+// Relief valve flow to tank for dp = p - pT.
+inline double relief_flow(const svsdp_plant_params_t &p, double dp) {
+    const double over = dp - p.relief_setting_Pa;
+    return over > 0.0 ? p.relief_flow_gain_m3psPa * over : 0.0;
+}
+
+// Proportional valve opening from the (clamped) spool position.
+inline double valve_opening(const svsdp_plant_params_t &p, double y) {
+    const int last = SVSDP_PLANT_VALVE_TABLE_POINTS - 1;
+    if (y <= 0.0) return p.valve_opening_at_command[0];
+    if (y >= 1.0) return p.valve_opening_at_command[last];
+    const double pos = y * last;
+    const int i = static_cast<int>(pos);
+    const double f = pos - i;
+    return p.valve_opening_at_command[i] +
+           f * (p.valve_opening_at_command[i + 1] - p.valve_opening_at_command[i]);
+}
+
+// Friction force (Coulomb + Stribeck with tanh sign, plus viscous).
+inline double friction(const svsdp_plant_params_t &p, double v) {
+    const double stribeck = (p.stribeck_friction_N - p.coulomb_friction_N) *
+                            std::exp(-std::fabs(v) / p.stribeck_velocity_mps);
+    return (p.coulomb_friction_N + stribeck) * std::tanh(p.friction_tanh_gain_spm * v) +
+           p.viscous_friction_Nspm * v;
+}
+
+// One-sided spring-damper end stops at x = 0 and x = stroke.
+inline double end_stop_force(const svsdp_plant_params_t &p, double x, double v) {
+    if (x < 0.0) {
+        const double f = -p.end_stop_stiffness_Npm * x - p.end_stop_damping_Nspm * v;
+        return f > 0.0 ? f : 0.0;
+    }
+    const double pen = x - p.stroke_m;
+    if (pen > 0.0) {
+        const double f = p.end_stop_stiffness_Npm * pen + p.end_stop_damping_Nspm * v;
+        return f > 0.0 ? -f : 0.0;
+    }
+    return 0.0;
+}
+
+}  // namespace svsdp
+
+#endif

@@ -1,0 +1,249 @@
+// Derivative, step and reset of the SvSDP plant (docs/plant-model.md).
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+#include "components.hpp"
+#include "svsdp_plant.h"
+
+namespace {
+
+using State = Eigen::Matrix<double, SVSDP_PLANT_NSTATE, 1>;
+
+// Inputs after clamping, with the flags that clamping raised.
+struct Held {
+    double w_cmd, u_a, u_b, f_ext;
+    bool speed_clamped, valve_clamped;
+};
+
+Held hold_inputs(const svsdp_plant_params_t &p, const svsdp_plant_inputs_t &in) {
+    Held h;
+    h.w_cmd = std::clamp(in.wm_ref_radps, -p.drive_speed_limit_radps, p.drive_speed_limit_radps);
+    h.u_a = std::clamp(in.valve_a_cmd, 0.0, 1.0);
+    h.u_b = std::clamp(in.valve_b_cmd, 0.0, 1.0);
+    h.f_ext = in.load_force_N;
+    h.speed_clamped = h.w_cmd != in.wm_ref_radps;
+    h.valve_clamped = h.u_a != in.valve_a_cmd || h.u_b != in.valve_b_cmd;
+    return h;
+}
+
+// Right-hand side for the RK4 part; the manifold pressure is held (its
+// derivative is 0 here) and so is the CVAP21 flow q_cvap21 from the manifold
+// solve. When out is given, every flow and force is written to it.
+void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
+                double q_cvap21, State &ds, svsdp_plant_outputs_t *out) {
+    const svsdp_plant_params_t &p = m.p;
+    const double x = s[SVSDP_PLANT_X], v = s[SVSDP_PLANT_V];
+    const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB], pm2 = s[SVSDP_PLANT_PM2];
+    const double w = s[SVSDP_PLANT_W], a = s[SVSDP_PLANT_A];
+    const double pT = p.tank_pressure_Pa;
+    const double Ap = m.area_a_m2, Ar = m.area_b_m2;
+
+    const double q_p1 = p.p1_displacement_m3prad * w - p.p1_leakage_m3psPa * (pA - pT);
+    const double q_p2 = p.p2_displacement_m3prad * w - p.p2_leakage_m3psPa * (pm2 - pT);
+    const double q_p3 = p.p3_displacement_m3prad * w + p.p3_leakage_m3psPa * (pB - pT);
+    const double q_acva = svsdp::check_flow(p, pT - pA);
+    const double q_acvb = svsdp::check_flow(p, pT - pB);
+    const double q_rva = svsdp::relief_flow(p, pA - pT);
+    const double q_rvb = svsdp::relief_flow(p, pB - pT);
+    const double open_a = svsdp::valve_opening(p, s[SVSDP_PLANT_YA]);
+    const double open_b = svsdp::valve_opening(p, s[SVSDP_PLANT_YB]);
+    const double q_av = p.valve_flow_coefficient * open_a * svsdp::sqrt_reg(pA - pT, p.valve_laminar_pressure_Pa);
+    const double q_bv = p.valve_flow_coefficient * open_b * svsdp::sqrt_reg(pB - pT, p.valve_laminar_pressure_Pa);
+    const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
+
+    const double VA = p.dead_volume_a_m3 + x * Ap;
+    const double VB = p.dead_volume_b_m3 + (p.stroke_m - x) * Ar;
+    const double beta_a = svsdp::bulk_modulus(p, pA), beta_b = svsdp::bulk_modulus(p, pB);
+
+    const double f_fric = svsdp::friction(p, v);
+    const double f_stop = svsdp::end_stop_force(p, x, v);
+    const double acc = (pA * Ap - pB * Ar - f_fric - h.f_ext + f_stop) / p.moving_mass_kg;
+
+    // Drive: second-order speed loop, acceleration bounded by its own limit
+    // and by the torque left after the pump load.
+    const double J = p.drive_inertia_kgm2;
+    const double t_pump = p.p1_displacement_m3prad * (pA - pT) + p.p2_displacement_m3prad * (pm2 - pT) -
+                          p.p3_displacement_m3prad * (pB - pT);
+    const double a_hi = std::min(p.drive_acceleration_limit_radps2, (p.drive_torque_limit_Nm - t_pump) / J);
+    const double a_lo = std::min(a_hi, std::max(-p.drive_acceleration_limit_radps2,
+                                                (-p.drive_torque_limit_Nm - t_pump) / J));
+    const double w_dot = std::clamp(a, a_lo, a_hi);
+    const double wd = p.drive_natural_frequency_radps;
+    double a_dot = wd * wd * (h.w_cmd - w) - 2.0 * p.drive_damping * wd * a;
+    if ((a >= a_hi && a_dot > 0.0) || (a <= a_lo && a_dot < 0.0)) a_dot = 0.0;
+
+    const double wv = p.valve_natural_frequency_radps, zv = p.valve_damping;
+    ds[SVSDP_PLANT_X] = v;
+    ds[SVSDP_PLANT_V] = acc;
+    ds[SVSDP_PLANT_PA] = beta_a / VA * (q_p1 + q_cvap21 + q_acva - q_av - q_rva - q_leak - Ap * v);
+    ds[SVSDP_PLANT_PB] = beta_b / VB * (-q_p3 + q_acvb - q_bv - q_rvb + q_leak + Ar * v);
+    ds[SVSDP_PLANT_PM2] = 0.0;
+    ds[SVSDP_PLANT_YA] = s[SVSDP_PLANT_YA_DOT];
+    ds[SVSDP_PLANT_YA_DOT] = wv * wv * (h.u_a - s[SVSDP_PLANT_YA]) - 2.0 * zv * wv * s[SVSDP_PLANT_YA_DOT];
+    ds[SVSDP_PLANT_YB] = s[SVSDP_PLANT_YB_DOT];
+    ds[SVSDP_PLANT_YB_DOT] = wv * wv * (h.u_b - s[SVSDP_PLANT_YB]) - 2.0 * zv * wv * s[SVSDP_PLANT_YB_DOT];
+    ds[SVSDP_PLANT_W] = w_dot;
+    ds[SVSDP_PLANT_A] = a_dot;
+
+    if (!out) return;
+    out->x_m = x;
+    out->xdot_mps = v;
+    out->xddot_mps2 = acc;
+    out->pA_Pa = pA;
+    out->pB_Pa = pB;
+    out->pm2_Pa = pm2;
+    out->wm_radps = w;
+    out->wm_dot_radps2 = w_dot;
+    out->q_p1_m3ps = q_p1;
+    out->q_p2_m3ps = q_p2;
+    out->q_p3_m3ps = q_p3;
+    out->q_cvap21_m3ps = q_cvap21;
+    out->q_cvt2_m3ps = svsdp::check_flow(p, pT - pm2);
+    out->q_acva_m3ps = q_acva;
+    out->q_acvb_m3ps = q_acvb;
+    out->q_rva_m3ps = q_rva;
+    out->q_rvb_m3ps = q_rvb;
+    out->q_av_m3ps = q_av;
+    out->q_bv_m3ps = q_bv;
+    out->q_leak_ab_m3ps = q_leak;
+    out->valve_a_opening = open_a;
+    out->valve_b_opening = open_b;
+    out->friction_force_N = f_fric;
+    out->pump_torque_Nm = t_pump;
+    out->motor_torque_Nm = J * w_dot + t_pump;
+    const double current_A = out->motor_torque_Nm / p.drive_torque_constant_NmpA;
+    out->copper_loss_W = 3.0 * p.drive_winding_resistance_ohm * current_A * current_A;
+    out->beta_a_Pa = beta_a;
+    out->beta_b_Pa = beta_b;
+    out->drive_limited = (a > a_hi || a < a_lo) ? 1 : 0;
+    out->end_stop_contact = f_stop != 0.0 ? 1 : 0;
+}
+
+// Backward Euler for the P2 manifold node with pA and w held (docs
+// "Integration", step 1). The bulk modulus is taken at the start of the step,
+// which makes the residual strictly increasing in p: a bracketed Newton
+// iteration then always converges to the unique root.
+double solve_manifold(const svsdp_plant_params_t &p, double pm2, double pA, double w, double dt,
+                      double p_floor) {
+    const double pT = p.tank_pressure_Pa;
+    const double c = svsdp::bulk_modulus(p, pm2) / p.manifold_volume_p2_m3 * dt;
+    const double q_pump0 = p.p2_displacement_m3prad * w;
+    auto q_net = [&](double q) {
+        return q_pump0 - p.p2_leakage_m3psPa * (q - pT) + svsdp::check_flow(p, pT - q) -
+               svsdp::check_flow(p, q - pA);
+    };
+    const double euler = pm2 + c * q_net(pm2);
+    double lo = std::min(pm2, euler), hi = std::max(pm2, euler);
+    lo = std::max(lo, p_floor);
+    if (hi <= lo) return lo;
+    double q = std::clamp(euler, lo, hi);
+    for (int i = 0; i < 40; ++i) {
+        const double g = q - pm2 - c * q_net(q);
+        if (g > 0.0) hi = q; else lo = q;
+        const double dg = 1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, pT - q) +
+                                     svsdp::check_flow_slope(p, q - pA));
+        double next = q - g / dg;
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
+        q = next;
+    }
+    return q;
+}
+
+void finish_outputs(const svsdp_plant_model_t &m, svsdp_plant_state_t &st, const State &s,
+                    const Held &h, double q_cvap21) {
+    State ds;
+    derivative(m, s, h, q_cvap21, ds, &st.out);
+    st.out.t_s = st.t_s;
+    st.out.speed_ref_clamped = h.speed_clamped ? 1 : 0;
+    st.out.valve_cmd_clamped = h.valve_clamped ? 1 : 0;
+}
+
+bool all_finite(const svsdp_plant_inputs_t &in) {
+    return std::isfinite(in.wm_ref_radps) && std::isfinite(in.valve_a_cmd) &&
+           std::isfinite(in.valve_b_cmd) && std::isfinite(in.load_force_N);
+}
+
+}  // namespace
+
+extern "C" double svsdp_plant_bulk_modulus(const svsdp_plant_model_t *model, double p_Pa) {
+    return svsdp::bulk_modulus(model->p, p_Pa);
+}
+
+extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                                 double x_m, double pA_Pa, double pB_Pa) {
+    if (!model || !state) return SVSDP_PLANT_E_NULL;
+    const svsdp_plant_params_t &p = model->p;
+    const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
+    if (!(x_m >= 0.0 && x_m <= p.stroke_m) || !(pA_Pa >= p_floor && pA_Pa < 1e9) ||
+        !(pB_Pa >= p_floor && pB_Pa < 1e9))
+        return SVSDP_PLANT_E_INPUT;
+    State s = State::Zero();
+    s[SVSDP_PLANT_X] = x_m;
+    s[SVSDP_PLANT_PA] = pA_Pa;
+    s[SVSDP_PLANT_PB] = pB_Pa;
+    s[SVSDP_PLANT_PM2] = p.tank_pressure_Pa;
+    state->t_s = 0.0;
+    state->steps = 0;
+    state->cavitation_events = 0;
+    Eigen::Map<State>(state->s) = s;
+    const svsdp_plant_inputs_t rest = {0.0, 0.0, 0.0, 0.0};
+    const Held h = hold_inputs(p, rest);
+    finish_outputs(*model, *state, s, h, svsdp::check_flow(p, s[SVSDP_PLANT_PM2] - pA_Pa));
+    return SVSDP_PLANT_OK;
+}
+
+extern "C" int svsdp_plant_step(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                                const svsdp_plant_inputs_t *inputs, double dt_s) {
+    if (!model || !state || !inputs) return SVSDP_PLANT_E_NULL;
+    if (!all_finite(*inputs)) return SVSDP_PLANT_E_INPUT;
+    if (!(dt_s > 0.0 && dt_s <= SVSDP_PLANT_MAX_STEP_S)) return SVSDP_PLANT_E_STEP;
+    const svsdp_plant_params_t &p = model->p;
+    const Held h = hold_inputs(p, *inputs);
+    const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
+
+    State s = Eigen::Map<const State>(state->s);
+    const double pm2 = solve_manifold(p, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_PA], s[SVSDP_PLANT_W],
+                                      dt_s, p_floor);
+    const double q_cvap21 = svsdp::check_flow(p, pm2 - s[SVSDP_PLANT_PA]);
+    s[SVSDP_PLANT_PM2] = pm2;
+
+    State k1, k2, k3, k4;
+    derivative(*model, s, h, q_cvap21, k1, nullptr);
+    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr);
+    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr);
+    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr);
+    s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+
+    if (!s.allFinite()) return SVSDP_PLANT_E_DIVERGED;
+    long cavitation = 0;
+    for (int i : {SVSDP_PLANT_PA, SVSDP_PLANT_PB, SVSDP_PLANT_PM2}) {
+        if (s[i] < p_floor) {
+            s[i] = p_floor;
+            ++cavitation;
+        }
+    }
+    Eigen::Map<State>(state->s) = s;
+    state->t_s += dt_s;
+    state->steps += 1;
+    state->cavitation_events += cavitation;
+    finish_outputs(*model, *state, s, h, q_cvap21);
+    return SVSDP_PLANT_OK;
+}
+
+extern "C" int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                                   const svsdp_plant_inputs_t *inputs, long n_steps, double dt_s,
+                                   svsdp_plant_outputs_t *log, long log_every, long *done_steps) {
+    if (!model || !state || !inputs) return SVSDP_PLANT_E_NULL;
+    if (log && log_every < 1) return SVSDP_PLANT_E_INPUT;
+    long k = 0;
+    int rc = SVSDP_PLANT_OK;
+    for (; k < n_steps; ++k) {
+        rc = svsdp_plant_step(model, state, &inputs[k], dt_s);
+        if (rc != SVSDP_PLANT_OK) break;
+        if (log && (k + 1) % log_every == 0) log[k / log_every] = state->out;
+    }
+    if (done_steps) *done_steps = k;
+    return rc;
+}

@@ -1,0 +1,1 @@
+"""svsdp: harness, simulator bindings and analysis tools for the SvSDP drive."""

@@ -1,0 +1,91 @@
+"""The `svsdp` command line."""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+from . import paths
+from .config import ConfigError
+
+
+def _plant(args):
+    from .plant import Plant
+    return Plant.from_yaml(args.plant or paths.config_dir() / "plant.yaml")
+
+
+def cmd_simulate(args) -> int:
+    from . import scenario as scenario_mod
+    from .simulate import run_open_loop, summary
+
+    sc = scenario_mod.load(paths.scenario_path(args.scenario))
+    plant = _plant(args)
+    result = run_open_loop(sc, plant)
+    info = summary(sc, result)
+    if args.summary:
+        pathlib.Path(args.summary).write_text(json.dumps(info, indent=2) + "\n")
+    if args.mcap:
+        from .mcap_log import write_open_loop
+        write_open_loop(args.mcap, sc.name, result["log"], result["inputs"])
+    if args.plot:
+        from .plots import open_loop_figure
+        open_loop_figure(args.plot, f"{sc.name}: {sc.description}", result["log"], result["inputs"])
+    print(f"{sc.name}: {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s "
+          f"({info['realtime_factor']:.0f}x real time, step {info['plant_step_s'] * 1e6:.0f} us)")
+    print(f"  pA {info['min_pA_Pa'] / 1e5:.2f} .. {info['max_pA_Pa'] / 1e5:.2f} bar, "
+          f"pB {info['min_pB_Pa'] / 1e5:.2f} .. {info['max_pB_Pa'] / 1e5:.2f} bar, "
+          f"final x {info['final_x_m'] * 1e3:.1f} mm, NaN: {'yes' if info['nan_detected'] else 'no'}")
+    for flag, target in (("summary", args.summary), ("MCAP log", args.mcap), ("plot", args.plot)):
+        if target:
+            print(f"  {flag}: {target}")
+    return 1 if info["nan_detected"] else 0
+
+
+def cmd_linearize(args) -> int:
+    from .analysis import linearize_report
+
+    report = linearize_report(_plant(args), args.x, args.p0, args.direction)
+    text = json.dumps(report, indent=2) + "\n"
+    if args.json:
+        pathlib.Path(args.json).write_text(text)
+    print(f"x = {args.x} m, p0 = {args.p0 / 1e5:g} bar: hydraulic natural frequency "
+          f"{report['hydraulic_natural_frequency_Hz']:.2f} Hz, beta {report['beta_Pa'] / 1e6:.0f} MPa")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="svsdp", description=__doc__)
+    parser.add_argument("--plant", help="plant parameter YAML (default configs/plant.yaml)")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run a scenario of configs/scenarios")
+    sim.add_argument("scenario", help="scenario name (configs/scenarios/NAME.yaml) or a YAML path")
+    sim.add_argument("--summary", metavar="FILE.json")
+    sim.add_argument("--mcap", metavar="FILE.mcap")
+    sim.add_argument("--plot", metavar="FILE.png")
+    sim.set_defaults(func=cmd_simulate)
+
+    analyze = sub.add_parser("analyze", help="linear analysis")
+    tools = analyze.add_subparsers(dest="tool", required=True)
+    lin = tools.add_parser("linearize", help="A, B, C, D at an operating point")
+    lin.add_argument("--x", type=float, required=True, metavar="X_m", help="piston position [m]")
+    lin.add_argument("--p0", type=float, required=True, metavar="P_Pa", help="chamber pressures [Pa, gauge]")
+    lin.add_argument("--direction", type=int, choices=(1, -1), default=1,
+                     help="+1: P2 connected (w >= 0), -1: P2 idling")
+    lin.add_argument("--json", metavar="FILE")
+    lin.set_defaults(func=cmd_linearize)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, ValueError) as exc:
+        print(f"svsdp: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""YAML configuration with units: loading, checking, errors that point.
+
+A quantity in a config file is a mapping with at least `value` and `unit`;
+the unit must be the one the schema expects (SI, as written in the plant's
+parameter table). Any problem raises ConfigError naming the file, the dotted
+key and the reason."""
+from __future__ import annotations
+
+import math
+import pathlib
+from typing import Any, Iterator
+
+import yaml
+
+QUANTITY_KEYS = {"value", "unit", "status", "ref", "note"}
+STATUSES = {"source", "derived", "inferred", "assumed", "design"}
+
+
+class ConfigError(ValueError):
+    """A configuration problem: file, dotted key, reason."""
+
+    def __init__(self, file: str | pathlib.Path, key: str, reason: str):
+        self.file, self.key, self.reason = str(file), key, reason
+        super().__init__(f"{file}: {key}: {reason}")
+
+
+def load_yaml(path: str | pathlib.Path) -> dict:
+    path = pathlib.Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(path, "(file)", "file not found") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(path, "(file)", f"not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(path, "(file)", "top level must be a mapping")
+    return data
+
+
+def iter_quantities(tree: dict, prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """Yield (dotted key, node) for every leaf quantity of a nested mapping.
+
+    A node is a quantity when it has a `value` key; anything else that is not
+    a mapping is yielded as is so the caller can reject it."""
+    for key, node in tree.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(node, dict) and "value" not in node and "unit" not in node:
+            yield from iter_quantities(node, dotted + ".")
+        else:
+            yield dotted, node
+
+
+def quantity(file, key: str, node: Any, unit: str, *, length: int | None = None,
+             require_status: bool = False) -> float | list[float]:
+    """Check one quantity node against the expected unit; return its value."""
+    if not isinstance(node, dict):
+        raise ConfigError(file, key, f"expected a mapping with value and unit '{unit}', got {node!r}")
+    unknown = set(node) - QUANTITY_KEYS
+    if unknown:
+        raise ConfigError(file, key, f"unknown field(s) {sorted(unknown)}; allowed {sorted(QUANTITY_KEYS)}")
+    if "unit" not in node:
+        raise ConfigError(file, key, f"missing unit (expected '{unit}')")
+    if str(node["unit"]) != unit:
+        raise ConfigError(file, key, f"unit '{node['unit']}' given, expected '{unit}'")
+    if "value" not in node:
+        raise ConfigError(file, key, f"missing value (unit '{unit}')")
+    if require_status:
+        status = node.get("status")
+        if status not in STATUSES:
+            raise ConfigError(file, key, f"status {status!r} given, expected one of {sorted(STATUSES)}")
+    value = node["value"]
+    if length is None:
+        return _number(file, key, value, unit)
+    if not isinstance(value, list) or len(value) != length:
+        raise ConfigError(file, key, f"expected a list of {length} numbers in '{unit}', got {value!r}")
+    return [_number(file, f"{key}[{i}]", v, unit) for i, v in enumerate(value)]
+
+
+def _number(file, key: str, value: Any, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ConfigError(file, key, f"value {value!r} is not a number ({unit})")
+    try:
+        number = float(value)
+    except ValueError:
+        raise ConfigError(file, key, f"value {value!r} is not a number ({unit})") from None
+    if not math.isfinite(number):
+        raise ConfigError(file, key, f"value {value!r} is not finite ({unit})")
+    return number

@@ -1,0 +1,48 @@
+"""MCAP logs with JSON-schema channels (Foxglove plots them as is)."""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+from mcap.writer import Writer
+
+# Channel /svsdp/plant: field of the MCAP message -> field of the plant log.
+PLANT_CHANNEL = {
+    "t_s": "t_s", "x_m": "x_m", "xdot_mps": "xdot_mps", "pA_Pa": "pA_Pa", "pB_Pa": "pB_Pa",
+    "pm2_Pa": "pm2_Pa", "wm_radps": "wm_radps", "q_p1_m3ps": "q_p1_m3ps", "q_p2_m3ps": "q_p2_m3ps",
+    "q_p3_m3ps": "q_p3_m3ps", "q_cvap21_m3ps": "q_cvap21_m3ps", "q_cvt2_m3ps": "q_cvt2_m3ps",
+    "q_av_m3ps": "q_av_m3ps", "q_bv_m3ps": "q_bv_m3ps", "valve_a_opening": "valve_a_opening",
+    "valve_b_opening": "valve_b_opening", "motor_torque_Nm": "motor_torque_Nm",
+    "friction_force_N": "friction_force_N",
+}
+INPUT_CHANNEL = {"t_s": None, "wm_ref_radps": "wm_ref_radps", "valve_a_cmd": "valve_a_cmd",
+                 "valve_b_cmd": "valve_b_cmd", "load_force_N": "load_force_N"}
+
+
+def _schema(title: str, fields) -> bytes:
+    return json.dumps({"title": title, "type": "object",
+                       "properties": {name: {"type": "number"} for name in fields}}).encode()
+
+
+def write_open_loop(path: str | pathlib.Path, scenario_name: str, log: np.ndarray, inputs: np.ndarray) -> None:
+    """Write /svsdp/plant and /svsdp/inputs, one message per log sample."""
+    with open(path, "wb") as stream:
+        writer = Writer(stream)
+        writer.start(profile="", library="svsdp")
+        channels = {}
+        for topic, title, fields in (("/svsdp/plant", "svsdp.Plant", PLANT_CHANNEL),
+                                     ("/svsdp/inputs", "svsdp.PlantInputs", INPUT_CHANNEL)):
+            schema_id = writer.register_schema(name=title, encoding="jsonschema", data=_schema(title, fields))
+            channels[topic] = writer.register_channel(topic=topic, message_encoding="json",
+                                                      schema_id=schema_id,
+                                                      metadata={"scenario": scenario_name})
+        for k in range(len(log)):
+            t_s = float(log["t_s"][k])
+            stamp = int(round(t_s * 1e9))
+            plant_msg = {name: float(log[src][k]) for name, src in PLANT_CHANNEL.items()}
+            input_msg = {name: (t_s if src is None else float(inputs[src][k])) for name, src in INPUT_CHANNEL.items()}
+            for topic, msg in (("/svsdp/plant", plant_msg), ("/svsdp/inputs", input_msg)):
+                writer.add_message(channel_id=channels[topic], log_time=stamp, publish_time=stamp,
+                                   data=json.dumps(msg).encode())
+        writer.finish()

@@ -1,0 +1,172 @@
+"""The C++ plant simulator through its cffi binding."""
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+
+from . import config
+from ._plant_cffi import ffi, lib
+
+ERRORS = {
+    lib.SVSDP_PLANT_E_NULL: "null pointer",
+    lib.SVSDP_PLANT_E_PARAM: "parameter out of range",
+    lib.SVSDP_PLANT_E_INPUT: "input NaN/inf or out of range",
+    lib.SVSDP_PLANT_E_STEP: "step size out of range",
+    lib.SVSDP_PLANT_E_DIVERGED: "integration diverged",
+}
+
+STATE_NAMES = ["x_m", "xdot_mps", "pA_Pa", "pB_Pa", "pm2_Pa", "valve_a_pos", "valve_a_rate_ps",
+               "valve_b_pos", "valve_b_rate_ps", "wm_radps", "wm_dot_radps2"]
+
+
+class PlantError(RuntimeError):
+    def __init__(self, code: int, what: str):
+        self.code = code
+        super().__init__(f"{what}: {ERRORS.get(code, 'error')} (code {code})")
+
+
+def param_table() -> list[dict]:
+    """The plant's parameter table: name, unit, min, max, offset, count."""
+    rows = []
+    for i in range(lib.svsdp_plant_param_count()):
+        info = lib.svsdp_plant_param_info(i)
+        rows.append({"name": ffi.string(info.name).decode(), "unit": ffi.string(info.unit).decode(),
+                     "min": info.min, "max": info.max, "offset": info.offset, "count": info.count})
+    return rows
+
+
+def load_params(path: str | pathlib.Path) -> dict[str, float | list[float]]:
+    """Read a plant YAML against the parameter table (units and status checked)."""
+    doc = config.load_yaml(path)
+    table = {row["name"]: row for row in param_table()}
+    values: dict[str, float | list[float]] = {}
+    for key, node in config.iter_quantities(doc):
+        row = table.get(key)
+        if row is None:
+            raise config.ConfigError(path, key, f"unknown parameter; known: {', '.join(sorted(table))}")
+        values[key] = config.quantity(path, key, node, row["unit"],
+                                      length=row["count"] if row["count"] > 1 else None,
+                                      require_status=True)
+    missing = sorted(set(table) - set(values))
+    if missing:
+        raise config.ConfigError(path, missing[0], f"missing parameter (unit '{table[missing[0]]['unit']}')")
+    return values
+
+
+def _cstruct_dtype(ctype: str) -> np.dtype:
+    """numpy dtype with the layout of a C struct of doubles, ints and longs."""
+    kinds = {"double": np.float64, "int": np.int32, "long": np.int64}
+    t = ffi.typeof(ctype)
+    names, formats, offsets = [], [], []
+    for name, field in t.fields:
+        names.append(name)
+        formats.append(kinds[field.type.cname])
+        offsets.append(field.offset)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": ffi.sizeof(t)})
+
+
+OUTPUT_DTYPE = _cstruct_dtype("svsdp_plant_outputs_t")
+INPUT_DTYPE = _cstruct_dtype("svsdp_plant_inputs_t")
+
+
+class Plant:
+    """One plant: constant model plus one mutable state (MuJoCo style)."""
+
+    def __init__(self, params: dict[str, float | list[float]], source: str = "parameters"):
+        self.params = dict(params)
+        self._raw = ffi.new("svsdp_plant_params_t *")
+        base = ffi.cast("char *", self._raw)
+        for row in param_table():
+            value = self.params[row["name"]]
+            dst = ffi.cast("double *", base + row["offset"])
+            for k, v in enumerate(value if row["count"] > 1 else [value]):
+                dst[k] = v
+        self.model = ffi.new("svsdp_plant_model_t *")
+        err = ffi.new("char[256]")
+        rc = lib.svsdp_plant_create(self.model, self._raw, err, 256)
+        if rc != lib.SVSDP_PLANT_OK:
+            raise ValueError(f"{source}: {ffi.string(err).decode()}")
+        self.state = ffi.new("svsdp_plant_state_t *")
+        self.dt_s = float(self.params["integration.step"])
+        self.reset(0.0, self.params["fluid.tank_pressure"], self.params["fluid.tank_pressure"])
+
+    @classmethod
+    def from_yaml(cls, path: str | pathlib.Path) -> "Plant":
+        return cls(load_params(path), source=str(path))
+
+    @property
+    def area_a_m2(self) -> float:
+        return self.model.area_a_m2
+
+    @property
+    def area_b_m2(self) -> float:
+        return self.model.area_b_m2
+
+    def reset(self, x_m: float, pA_Pa: float, pB_Pa: float) -> None:
+        rc = lib.svsdp_plant_reset(self.model, self.state, x_m, pA_Pa, pB_Pa)
+        if rc != lib.SVSDP_PLANT_OK:
+            raise PlantError(rc, f"reset(x={x_m} m, pA={pA_Pa} Pa, pB={pB_Pa} Pa)")
+
+    def step(self, wm_ref_radps: float, valve_a_cmd: float, valve_b_cmd: float,
+             load_force_N: float = 0.0, dt_s: float | None = None) -> int:
+        """One step; returns the C return code (the state is unchanged on error)."""
+        inputs = ffi.new("svsdp_plant_inputs_t *", (wm_ref_radps, valve_a_cmd, valve_b_cmd, load_force_N))
+        return lib.svsdp_plant_step(self.model, self.state, inputs, self.dt_s if dt_s is None else dt_s)
+
+    def rollout(self, inputs: np.ndarray, log_every: int = 1, dt_s: float | None = None) -> np.ndarray:
+        """Run len(inputs) steps (a structured array of INPUT_DTYPE); return the
+        outputs after every log_every-th step as a structured array."""
+        inputs = np.ascontiguousarray(inputs, dtype=INPUT_DTYPE)
+        n = len(inputs)
+        log = np.zeros(n // log_every, dtype=OUTPUT_DTYPE)
+        done = ffi.new("long *")
+        rc = lib.svsdp_plant_rollout(
+            self.model, self.state, ffi.cast("svsdp_plant_inputs_t *", ffi.from_buffer(inputs)), n,
+            self.dt_s if dt_s is None else dt_s,
+            ffi.cast("svsdp_plant_outputs_t *", ffi.from_buffer(log)), log_every, done)
+        if rc != lib.SVSDP_PLANT_OK:
+            raise PlantError(rc, f"rollout stopped at step {done[0]} (t = {self.state.t_s:.6f} s)")
+        return log
+
+    @property
+    def outputs(self) -> dict[str, float]:
+        out = self.state.out
+        return {name: getattr(out, name) for name in OUTPUT_DTYPE.names}
+
+    @property
+    def state_vector(self) -> np.ndarray:
+        return np.array([self.state.s[i] for i in range(lib.SVSDP_PLANT_NSTATE)])
+
+    def bulk_modulus(self, p_Pa: float) -> float:
+        return lib.svsdp_plant_bulk_modulus(self.model, p_Pa)
+
+    def linearize(self, x_m: float, p0_Pa: float, direction: int = 1) -> dict:
+        """The paper's reduced linear model at (x, p0); see docs/plant-model.md."""
+        lin = ffi.new("svsdp_plant_linear_t *")
+        rc = lib.svsdp_plant_linearize(self.model, x_m, p0_Pa, direction, lin)
+        if rc != lib.SVSDP_PLANT_OK:
+            raise PlantError(rc, f"linearize(x={x_m} m, p0={p0_Pa} Pa, direction={direction})")
+
+        def mat(field, rows, cols):
+            return np.array([[getattr(lin, field)[i][j] for j in range(cols)] for i in range(rows)])
+
+        nx, nu, ny = lib.SVSDP_PLANT_LIN_NX, lib.SVSDP_PLANT_LIN_NU, lib.SVSDP_PLANT_LIN_NY
+        return {"A": mat("A", nx, nx), "B": mat("B", nx, nu), "C": mat("C", ny, nx),
+                "D": mat("D", ny, nu), "beta_Pa": lin.beta_Pa, "volume_a_m3": lin.volume_a_m3,
+                "volume_b_m3": lin.volume_b_m3, "natural_frequency_Hz": lin.natural_frequency_Hz,
+                "states": ["x_m", "xdot_mps", "pA_Pa", "pB_Pa", "wm_radps", "wm_dot_radps2",
+                           "q_av_m3ps", "q_av_dot_m3ps2", "q_bv_m3ps", "q_bv_dot_m3ps2"],
+                "inputs": ["wm_ref_radps", "q_av_ref_m3ps", "q_bv_ref_m3ps"],
+                "outputs": ["x_m", "pA_Pa", "pB_Pa"]}
+
+
+def hydraulic_natural_frequency_Hz(A: np.ndarray) -> float:
+    """Natural frequency of the hydraulic-mechanical mode of a linear model:
+    the oscillatory eigenvalue pair of the (v, pA, pB) block."""
+    eig = np.linalg.eigvals(A[1:4, 1:4])
+    pair = [e for e in eig if abs(e.imag) > 1e-9]
+    if not pair:
+        return math.nan
+    return float(abs(pair[0]) / (2 * math.pi))
