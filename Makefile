@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv
 
 CXX ?= g++
-CXXFLAGS_PLANT := -std=c++17 -O2 -fPIC -Wall -Wextra -Werror -pedantic \
+CXXFLAGS_PLANT := -std=c++17 -O2 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
 	-Iharness/plant/include -isystem /usr/include/eigen3
 PLANT_SRC := $(wildcard harness/plant/src/*.cpp)
 PLANT_HDR := harness/plant/include/svsdp_plant.h $(wildcard harness/plant/src/*.hpp)

@@ -79,4 +79,4 @@ drive:
   torque_constant: {value: 1.772, unit: N*m/A, status: derived, ref: P, note: "28 Nm at 15.8 A"}
 
 integration:
-  step: {value: 1.0e-4, unit: s, status: design, ref: PM, note: "docs/plant-model.md, Integration"}
+  step: {value: 2.5e-4, unit: s, status: design, ref: PM, note: "docs/plant-model.md, Integration: RK4 stable to 0.6 ms here"}

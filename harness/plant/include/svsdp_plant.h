@@ -114,6 +114,8 @@ typedef struct {
     double area_a_m2;              /* Ap */
     double area_b_m2;              /* Ar, annulus */
     double area_ratio;             /* alpha = Ar/Ap */
+    double oil_air_ratio;          /* (1 - eps)/eps, 1 */
+    double inv_polytropic_index;   /* 1/kappa, 1 */
 } svsdp_plant_model_t;
 
 /* Inputs held over one step. */
@@ -193,7 +195,7 @@ int svsdp_plant_reset(const svsdp_plant_model_t *model,
                       svsdp_plant_state_t *state,
                       double x_m, double pA_Pa, double pB_Pa);
 
-/* Advance by dt_s (0 < dt_s <= 2.5e-4 s) with inputs held constant.
+/* Advance by dt_s (0 < dt_s <= SVSDP_PLANT_MAX_STEP_S) with inputs held constant.
  * Cost: one manifold Newton solve (typ. 3-6 iterations) plus four RK4
  * derivative evaluations; no allocation. On any error the state is left
  * unchanged: SVSDP_PLANT_E_INPUT for a NaN/inf input, SVSDP_PLANT_E_STEP for a
@@ -202,13 +204,14 @@ int svsdp_plant_step(const svsdp_plant_model_t *model,
                      svsdp_plant_state_t *state,
                      const svsdp_plant_inputs_t *inputs, double dt_s);
 
-#define SVSDP_PLANT_MAX_STEP_S 2.5e-4
+#define SVSDP_PLANT_MAX_STEP_S 4.0e-4
 
 /* Run n_steps steps of dt_s, step k with inputs[k]; after every
  * log_every-th step the outputs are copied to log[k / log_every] (log may be
- * NULL; it must hold n_steps / log_every entries). Stops at the first error
- * and returns it; *done_steps (may be NULL) says how many steps succeeded.
- * Cost: n_steps x svsdp_plant_step. */
+ * NULL; it must hold n_steps / log_every entries). state->out is computed
+ * only for the logged steps and the last one, which makes a rollout about a
+ * fifth cheaper per step than svsdp_plant_step. Stops at the first error
+ * and returns it; *done_steps (may be NULL) says how many steps succeeded. */
 int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
                         const svsdp_plant_inputs_t *inputs, long n_steps, double dt_s,
                         svsdp_plant_outputs_t *log, long log_every, long *done_steps);

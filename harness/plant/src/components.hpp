@@ -9,14 +9,15 @@
 
 namespace svsdp {
 
-// Effective bulk modulus with entrained air; p_Pa gauge.
-inline double bulk_modulus(const svsdp_plant_params_t &p, double p_Pa) {
+// Effective bulk modulus with entrained air; p_Pa gauge. The power
+// (pabs/p_atm)^(1/kappa) is written as exp(log()/kappa): the same value,
+// and the hottest call of the step.
+inline double bulk_modulus(const svsdp_plant_model_t &m, double p_Pa) {
+    const svsdp_plant_params_t &p = m.p;
     const double pabs = p_Pa + p.atmospheric_pressure_Pa;
-    const double ratio = pabs / p.atmospheric_pressure_Pa;
-    const double air = ((1.0 - p.air_fraction) / p.air_fraction *
-                            std::pow(ratio, 1.0 / p.polytropic_index) + 1.0) *
-                       p.polytropic_index * pabs;
-    return 1.0 / (1.0 / p.bulk_modulus_oil_Pa + 1.0 / air);
+    const double expansion = std::exp(std::log(pabs / p.atmospheric_pressure_Pa) * m.inv_polytropic_index);
+    const double air = (m.oil_air_ratio * expansion + 1.0) * p.polytropic_index * pabs;
+    return air * p.bulk_modulus_oil_Pa / (air + p.bulk_modulus_oil_Pa);
 }
 
 // Orifice root, laminar below dp_t: dp / (dp^2 + dp_t^2)^(1/4).
@@ -35,6 +36,7 @@ inline double check_opening(const svsdp_plant_params_t &p, double dp) {
 
 // Check valve flow inlet -> outlet for dp = p_in - p_out; never negative.
 inline double check_flow(const svsdp_plant_params_t &p, double dp) {
+    if (dp <= p.check_cracking_pressure_Pa) return 0.0;
     const double s = check_opening(p, dp);
     return s > 0.0 ? p.check_flow_coefficient * s * std::sqrt(dp) : 0.0;
 }
@@ -69,12 +71,16 @@ inline double valve_opening(const svsdp_plant_params_t &p, double y) {
            f * (p.valve_opening_at_command[i + 1] - p.valve_opening_at_command[i]);
 }
 
-// Friction force (Coulomb + Stribeck with tanh sign, plus viscous).
+// Friction force (Coulomb + Stribeck with tanh sign, plus viscous). Past
+// the arguments where tanh is 1 and exp is 0 in double precision the calls
+// are skipped (same result, most of the time while moving).
 inline double friction(const svsdp_plant_params_t &p, double v) {
-    const double stribeck = (p.stribeck_friction_N - p.coulomb_friction_N) *
-                            std::exp(-std::fabs(v) / p.stribeck_velocity_mps);
-    return (p.coulomb_friction_N + stribeck) * std::tanh(p.friction_tanh_gain_spm * v) +
-           p.viscous_friction_Nspm * v;
+    const double speed_ratio = std::fabs(v) / p.stribeck_velocity_mps;
+    const double stribeck = speed_ratio < 40.0
+        ? (p.stribeck_friction_N - p.coulomb_friction_N) * std::exp(-speed_ratio) : 0.0;
+    const double arg = p.friction_tanh_gain_spm * v;
+    const double sign = arg > 20.0 ? 1.0 : (arg < -20.0 ? -1.0 : std::tanh(arg));
+    return (p.coulomb_friction_N + stribeck) * sign + p.viscous_friction_Nspm * v;
 }
 
 // One-sided spring-damper end stops at x = 0 and x = stroke.

@@ -23,7 +23,7 @@ extern "C" int svsdp_plant_linearize(const svsdp_plant_model_t *model, double x_
         return SVSDP_PLANT_E_INPUT;
 
     const double Ap = model->area_a_m2, Ar = model->area_b_m2, m = p.moving_mass_kg;
-    const double beta = svsdp::bulk_modulus(p, p0_Pa);
+    const double beta = svsdp::bulk_modulus(*model, p0_Pa);
     const double VA = p.dead_volume_a_m3 + x_m * Ap;
     const double VB = p.dead_volume_b_m3 + (p.stroke_m - x_m) * Ar;
     // Paper eq. 5-6: P2 joins P1 for w >= 0.

@@ -126,5 +126,7 @@ extern "C" int svsdp_plant_create(svsdp_plant_model_t *model,
     model->area_a_m2 = pi / 4.0 * p.piston_diameter_m * p.piston_diameter_m;
     model->area_b_m2 = model->area_a_m2 - pi / 4.0 * p.rod_diameter_m * p.rod_diameter_m;
     model->area_ratio = model->area_b_m2 / model->area_a_m2;
+    model->oil_air_ratio = (1.0 - p.air_fraction) / p.air_fraction;
+    model->inv_polytropic_index = 1.0 / p.polytropic_index;
     return SVSDP_PLANT_OK;
 }

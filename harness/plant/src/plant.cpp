@@ -48,13 +48,15 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const double q_rvb = svsdp::relief_flow(p, pB - pT);
     const double open_a = svsdp::valve_opening(p, s[SVSDP_PLANT_YA]);
     const double open_b = svsdp::valve_opening(p, s[SVSDP_PLANT_YB]);
-    const double q_av = p.valve_flow_coefficient * open_a * svsdp::sqrt_reg(pA - pT, p.valve_laminar_pressure_Pa);
-    const double q_bv = p.valve_flow_coefficient * open_b * svsdp::sqrt_reg(pB - pT, p.valve_laminar_pressure_Pa);
+    const double q_av = open_a > 0.0
+        ? p.valve_flow_coefficient * open_a * svsdp::sqrt_reg(pA - pT, p.valve_laminar_pressure_Pa) : 0.0;
+    const double q_bv = open_b > 0.0
+        ? p.valve_flow_coefficient * open_b * svsdp::sqrt_reg(pB - pT, p.valve_laminar_pressure_Pa) : 0.0;
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
     const double VB = p.dead_volume_b_m3 + (p.stroke_m - x) * Ar;
-    const double beta_a = svsdp::bulk_modulus(p, pA), beta_b = svsdp::bulk_modulus(p, pB);
+    const double beta_a = svsdp::bulk_modulus(m, pA), beta_b = svsdp::bulk_modulus(m, pB);
 
     const double f_fric = svsdp::friction(p, v);
     const double f_stop = svsdp::end_stop_force(p, x, v);
@@ -124,10 +126,11 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
 // "Integration", step 1). The bulk modulus is taken at the start of the step,
 // which makes the residual strictly increasing in p: a bracketed Newton
 // iteration then always converges to the unique root.
-double solve_manifold(const svsdp_plant_params_t &p, double pm2, double pA, double w, double dt,
+double solve_manifold(const svsdp_plant_model_t &m, double pm2, double pA, double w, double dt,
                       double p_floor) {
+    const svsdp_plant_params_t &p = m.p;
     const double pT = p.tank_pressure_Pa;
-    const double c = svsdp::bulk_modulus(p, pm2) / p.manifold_volume_p2_m3 * dt;
+    const double c = svsdp::bulk_modulus(m, pm2) / p.manifold_volume_p2_m3 * dt;
     const double q_pump0 = p.p2_displacement_m3prad * w;
     auto q_net = [&](double q) {
         return q_pump0 - p.p2_leakage_m3psPa * (q - pT) + svsdp::check_flow(p, pT - q) -
@@ -168,7 +171,7 @@ bool all_finite(const svsdp_plant_inputs_t &in) {
 }  // namespace
 
 extern "C" double svsdp_plant_bulk_modulus(const svsdp_plant_model_t *model, double p_Pa) {
-    return svsdp::bulk_modulus(model->p, p_Pa);
+    return svsdp::bulk_modulus(*model, p_Pa);
 }
 
 extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
@@ -194,8 +197,11 @@ extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_s
     return SVSDP_PLANT_OK;
 }
 
-extern "C" int svsdp_plant_step(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
-                                const svsdp_plant_inputs_t *inputs, double dt_s) {
+namespace {
+
+// One step, the outputs only when asked; see svsdp_plant_step.
+int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+              const svsdp_plant_inputs_t *inputs, double dt_s, bool with_outputs) {
     if (!model || !state || !inputs) return SVSDP_PLANT_E_NULL;
     if (!all_finite(*inputs)) return SVSDP_PLANT_E_INPUT;
     if (!(dt_s > 0.0 && dt_s <= SVSDP_PLANT_MAX_STEP_S)) return SVSDP_PLANT_E_STEP;
@@ -204,7 +210,7 @@ extern "C" int svsdp_plant_step(const svsdp_plant_model_t *model, svsdp_plant_st
     const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
 
     State s = Eigen::Map<const State>(state->s);
-    const double pm2 = solve_manifold(p, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_PA], s[SVSDP_PLANT_W],
+    const double pm2 = solve_manifold(*model, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_PA], s[SVSDP_PLANT_W],
                                       dt_s, p_floor);
     const double q_cvap21 = svsdp::check_flow(p, pm2 - s[SVSDP_PLANT_PA]);
     s[SVSDP_PLANT_PM2] = pm2;
@@ -228,8 +234,15 @@ extern "C" int svsdp_plant_step(const svsdp_plant_model_t *model, svsdp_plant_st
     state->t_s += dt_s;
     state->steps += 1;
     state->cavitation_events += cavitation;
-    finish_outputs(*model, *state, s, h, q_cvap21);
+    if (with_outputs) finish_outputs(*model, *state, s, h, q_cvap21);
     return SVSDP_PLANT_OK;
+}
+
+}  // namespace
+
+extern "C" int svsdp_plant_step(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                                const svsdp_plant_inputs_t *inputs, double dt_s) {
+    return step_core(model, state, inputs, dt_s, true);
 }
 
 extern "C" int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
@@ -240,9 +253,10 @@ extern "C" int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant
     long k = 0;
     int rc = SVSDP_PLANT_OK;
     for (; k < n_steps; ++k) {
-        rc = svsdp_plant_step(model, state, &inputs[k], dt_s);
+        const bool logged = log && (k + 1) % log_every == 0;
+        rc = step_core(model, state, &inputs[k], dt_s, logged || k + 1 == n_steps);
         if (rc != SVSDP_PLANT_OK) break;
-        if (log && (k + 1) % log_every == 0) log[k / log_every] = state->out;
+        if (logged) log[k / log_every] = state->out;
     }
     if (done_steps) *done_steps = k;
     return rc;
