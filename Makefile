@@ -5,7 +5,24 @@ SHELL := /bin/bash
 BUILD := build
 VENV := .venv
 PY := $(VENV)/bin/python
-APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv
+APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv libcmocka-dev \
+	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind
+
+# The C99 control library: strict warnings, a double and a float build.
+CC ?= gcc
+LIB_WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wdouble-promotion -Wshadow
+LIB_SRC := $(wildcard lib/src/*.c)
+LIB_HDR := $(wildcard lib/include/svsdp/*.h)
+LIB_TESTS := $(wildcard lib/tests/test_*.c)
+REALS := double float
+real_flag = $(if $(filter float,$(1)),-DSVSDP_REAL_FLOAT,)
+lib_objs = $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)/%.o,$(LIB_SRC))
+LIB_ARCHIVES := $(foreach r,$(REALS),$(BUILD)/lib/libsvsdp_$(r).a)
+LIB_TEST_BINS := $(foreach r,$(REALS),$(patsubst lib/tests/%.c,$(BUILD)/lib-tests/$(r)/%,$(LIB_TESTS)))
+SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+ARM_CC := arm-none-eabi-gcc
+ARM_FLAGS := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -Os \
+	-ffunction-sections -fdata-sections -DSVSDP_REAL_FLOAT
 
 CXX ?= g++
 CXXFLAGS_PLANT := -std=c++17 -O2 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
@@ -16,9 +33,9 @@ PLANT_OBJ := $(patsubst harness/plant/src/%.cpp,$(BUILD)/obj/plant/%.o,$(PLANT_S
 PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
 PLANT_EXT_STAMP := $(BUILD)/.plant-cffi
 
-.PHONY: all deps deps-apt deps-venv test run bench clean
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm test run bench clean
 
-all: deps $(PLANT_EXT_STAMP)
+all: deps $(PLANT_EXT_STAMP) lib
 
 deps: deps-apt deps-venv
 
@@ -54,7 +71,44 @@ $(PLANT_EXT_STAMP): $(PLANT_LIB) bindings/build_plant.py bindings/cdef.py $(VENV
 	cp $(BUILD)/cffi/svsdp/_plant_cffi*.so harness/svsdp/
 	@touch $@
 
-test: all
+lib: $(LIB_ARCHIVES)
+
+# Library objects: host (PIC, for cffi), sanitizer (unit tests), ARM.
+define LIB_RULES
+$(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR)
+	@mkdir -p $$(dir $$@)
+	$(CC) $(LIB_WARN) -O2 -fPIC $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
+
+$(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
+	@mkdir -p $$(dir $$@)
+	ar rcs $$@ $$^
+
+$(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR)
+	@mkdir -p $$(dir $$@)
+	$(CC) $(LIB_WARN) -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
+
+$(BUILD)/lib-tests/$(1)/%: lib/tests/%.c $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) $(LIB_HDR) lib/tests/check.h
+	@mkdir -p $$(dir $$@)
+	$(CC) $(LIB_WARN) -Wno-conversion -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -Ilib/tests \
+	  $$< $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) -lcmocka -lm -o $$@
+endef
+$(foreach r,$(REALS),$(eval $(call LIB_RULES,$(r))))
+
+# Library unit tests (cmocka), double and float, under ASan + UBSan.
+lib-test: deps-apt $(LIB_TEST_BINS)
+	@set -e; for t in $(LIB_TEST_BINS); do echo "== $$t"; $$t; done
+
+# Cortex-M4F build of the library (float, -Os) and its size.
+lib-arm: deps-apt
+	@mkdir -p $(BUILD)/arm
+	@set -e; for f in $(LIB_SRC); do \
+	  echo "$(ARM_CC) ... $$f"; \
+	  $(ARM_CC) $(LIB_WARN) $(ARM_FLAGS) -Ilib/include -c $$f -o $(BUILD)/arm/$$(basename $$f .c).o; \
+	done
+	arm-none-eabi-ar rcs $(BUILD)/arm/libsvsdp_m4f.a $(BUILD)/arm/*.o
+	arm-none-eabi-size -t $(BUILD)/arm/libsvsdp_m4f.a
+
+test: all lib-test
 	$(VENV)/bin/pytest
 
 run: all

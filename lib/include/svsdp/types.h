@@ -1,0 +1,63 @@
+/*
+ * svsdp/types.h - conventions shared by every function block of the SvSDP
+ * control library.
+ *
+ * The library is C99 with no heap, no globals and no OS calls. A block is
+ *   - a params struct (constants, validated once by svsdp_<block>_init,
+ *     which returns SVSDP_OK or a negative svsdp_status_t),
+ *   - a state struct (all of the block's memory; the caller owns it), and
+ *   - svsdp_<block>_step(const params *, state *, const inputs *, outputs *):
+ *     one cyclic call with this cycle's inputs, dt_s among them. It cannot
+ *     fail by contract: problems are reported in the outputs' flags.
+ * A non-finite (NaN/inf) input never reaches an output: the block holds its
+ * last output and raises SVSDP_FLAG_INPUT_INVALID.
+ *
+ * svsdp_real is float when SVSDP_REAL_FLOAT is defined at compile time, else
+ * double (IEC 61131-3 REAL and LREAL). Both builds pass the tests.
+ */
+#ifndef SVSDP_TYPES_H
+#define SVSDP_TYPES_H
+
+#include <math.h>
+
+#ifdef SVSDP_REAL_FLOAT
+typedef float svsdp_real;
+#define svsdp_sqrt sqrtf
+#define svsdp_fabs fabsf
+#define svsdp_tan tanf
+#define svsdp_exp expf
+#define svsdp_tanh tanhf
+#define svsdp_fmin fminf
+#define svsdp_fmax fmaxf
+#else
+typedef double svsdp_real;
+#define svsdp_sqrt sqrt
+#define svsdp_fabs fabs
+#define svsdp_tan tan
+#define svsdp_exp exp
+#define svsdp_tanh tanh
+#define svsdp_fmin fmin
+#define svsdp_fmax fmax
+#endif
+
+/* A literal in the build's real type (keeps -Wdouble-promotion quiet). */
+#define SVSDP_R(x) ((svsdp_real)(x))
+
+/* Return codes of the _init and design functions: 0 or negative. */
+typedef enum {
+    SVSDP_OK = 0,
+    SVSDP_E_NULL = -2,    /* a required pointer was NULL */
+    SVSDP_E_PARAM = -3,   /* a parameter is NaN/inf or out of its range */
+    SVSDP_E_REQUEST = -4  /* a request not allowed now (supervisor) */
+} svsdp_status_t;
+
+/* Flags reported by the step functions (bitwise OR in `flags`). */
+#define SVSDP_FLAG_INPUT_INVALID 0x01u /* a NaN/inf input: last output held */
+#define SVSDP_FLAG_SATURATED 0x02u     /* the output was clamped */
+#define SVSDP_FLAG_RATE_LIMITED 0x04u  /* the output rate was limited */
+#define SVSDP_FLAG_INFEASIBLE 0x08u    /* a request could not be met (e.g. valve flow < 0) */
+
+/* Nonzero when v is finite (not NaN, not inf); type-generic C99 isfinite. */
+#define svsdp_finite(v) isfinite(v)
+
+#endif /* SVSDP_TYPES_H */
