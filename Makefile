@@ -34,8 +34,12 @@ PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
 PLANT_EXT_STAMP := $(BUILD)/.plant-cffi
 
 .PHONY: all deps deps-apt deps-venv lib lib-test lib-arm test run bench clean
+# keep intermediate objects (the sanitizer objects are only prerequisites)
+.SECONDARY:
 
-all: deps $(PLANT_EXT_STAMP) lib
+LIB_EXT_STAMPS := $(foreach r,$(REALS),$(BUILD)/.lib-cffi-$(r))
+
+all: deps $(PLANT_EXT_STAMP) lib $(LIB_EXT_STAMPS)
 
 deps: deps-apt deps-venv
 
@@ -83,6 +87,11 @@ $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 	@mkdir -p $$(dir $$@)
 	ar rcs $$@ $$^
 
+$(BUILD)/.lib-cffi-$(1): $(BUILD)/lib/libsvsdp_$(1).a $(LIB_HDR) bindings/build_lib.py bindings/cdef.py $(VENV)/.stamp
+	$(PY) bindings/build_lib.py $(1) $(BUILD)/lib/libsvsdp_$(1).a $(BUILD)/cffi-lib-$(1)
+	cp $(BUILD)/cffi-lib-$(1)/svsdp/_lib_$(1)*.so harness/svsdp/
+	@touch $$@
+
 $(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $$(dir $$@)
 	$(CC) $(LIB_WARN) -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
@@ -120,4 +129,4 @@ bench: all
 	$(PY) bench/bench_plant.py
 
 clean:
-	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/__pycache__ tests/__pycache__
+	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__

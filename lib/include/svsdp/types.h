@@ -51,11 +51,13 @@ typedef enum {
     SVSDP_E_REQUEST = -4  /* a request not allowed now (supervisor) */
 } svsdp_status_t;
 
-/* Flags reported by the step functions (bitwise OR in `flags`). */
-#define SVSDP_FLAG_INPUT_INVALID 0x01u /* a NaN/inf input: last output held */
-#define SVSDP_FLAG_SATURATED 0x02u     /* the output was clamped */
-#define SVSDP_FLAG_RATE_LIMITED 0x04u  /* the output rate was limited */
-#define SVSDP_FLAG_INFEASIBLE 0x08u    /* a request could not be met (e.g. valve flow < 0) */
+/* Flags reported by the step functions (bitwise OR in an unsigned `flags`). */
+enum {
+    SVSDP_FLAG_INPUT_INVALID = 1, /* a NaN/inf input: last output held */
+    SVSDP_FLAG_SATURATED = 2,     /* the output was clamped */
+    SVSDP_FLAG_RATE_LIMITED = 4,  /* the output rate was limited */
+    SVSDP_FLAG_INFEASIBLE = 8     /* a request could not be met (e.g. valve flow < 0) */
+};
 
 /* Nonzero when v is finite (not NaN, not inf); type-generic C99 isfinite. */
 #define svsdp_finite(v) isfinite(v)
