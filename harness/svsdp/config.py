@@ -86,3 +86,42 @@ def _number(file, key: str, value: Any, unit: str) -> float:
     if not math.isfinite(number):
         raise ConfigError(file, key, f"value {value!r} is not finite ({unit})")
     return number
+
+
+def parse_overrides(items: list[str] | None) -> dict[str, dict[str, Any]]:
+    """`--set DOC.dotted.key=value` items -> {DOC: {dotted.key: value}}.
+    DOC is the document: plant, controller or scenario. Values are YAML
+    scalars or lists (`0.8`, `[0, 1]`)."""
+    out: dict[str, dict[str, Any]] = {}
+    for item in items or []:
+        if "=" not in item or "." not in item.split("=", 1)[0]:
+            raise ConfigError("--set", item, "expected DOC.dotted.key=value, e.g. controller.estimates.friction_scale=0.8")
+        key, text = item.split("=", 1)
+        doc, dotted = key.split(".", 1)
+        out.setdefault(doc, {})[dotted] = yaml.safe_load(text)
+    return out
+
+
+def apply_overrides(tree: dict, overrides: dict[str, Any], file) -> dict:
+    """Set the `value` of each dotted key in a (copied) config tree. A key
+    that is not a quantity of the tree is an error."""
+    import copy
+
+    tree = copy.deepcopy(tree)
+    for dotted, value in overrides.items():
+        node = tree
+        parts = dotted.split(".")
+        for part in parts:
+            if not isinstance(node, dict) or part not in node:
+                raise ConfigError(file, dotted, "--set: no such key in this file")
+            node = node[part]
+        if isinstance(node, dict) and "value" in node:
+            node["value"] = value
+        else:
+            parent = tree
+            for part in parts[:-1]:
+                parent = parent[part]
+            if isinstance(node, dict):
+                raise ConfigError(file, dotted, "--set: not a single value")
+            parent[parts[-1]] = value
+    return tree

@@ -7,6 +7,7 @@ import pathlib
 import numpy as np
 
 from . import config
+from .cstruct import dtype_of
 from ._plant_cffi import ffi, lib
 
 ERRORS = {
@@ -37,9 +38,10 @@ def param_table() -> list[dict]:
     return rows
 
 
-def load_params(path: str | pathlib.Path) -> dict[str, float | list[float]]:
-    """Read a plant YAML against the parameter table (units and status checked)."""
-    doc = config.load_yaml(path)
+def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict[str, float | list[float]]:
+    """Read a plant YAML against the parameter table (units and status
+    checked); overrides {dotted.key: value} replace values first."""
+    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
     table = {row["name"]: row for row in param_table()}
     values: dict[str, float | list[float]] = {}
     for key, node in config.iter_quantities(doc):
@@ -55,20 +57,8 @@ def load_params(path: str | pathlib.Path) -> dict[str, float | list[float]]:
     return values
 
 
-def _cstruct_dtype(ctype: str) -> np.dtype:
-    """numpy dtype with the layout of a C struct of doubles, ints and longs."""
-    kinds = {"double": np.float64, "int": np.int32, "long": np.int64}
-    t = ffi.typeof(ctype)
-    names, formats, offsets = [], [], []
-    for name, field in t.fields:
-        names.append(name)
-        formats.append(kinds[field.type.cname])
-        offsets.append(field.offset)
-    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": ffi.sizeof(t)})
-
-
-OUTPUT_DTYPE = _cstruct_dtype("svsdp_plant_outputs_t")
-INPUT_DTYPE = _cstruct_dtype("svsdp_plant_inputs_t")
+OUTPUT_DTYPE = dtype_of(ffi, "svsdp_plant_outputs_t")
+INPUT_DTYPE = dtype_of(ffi, "svsdp_plant_inputs_t")
 
 
 class Plant:
@@ -89,12 +79,13 @@ class Plant:
         if rc != lib.SVSDP_PLANT_OK:
             raise ValueError(f"{source}: {ffi.string(err).decode()}")
         self.state = ffi.new("svsdp_plant_state_t *")
+        self._held = ffi.new("svsdp_plant_inputs_t *")
         self.dt_s = float(self.params["integration.step"])
         self.reset(0.0, self.params["fluid.tank_pressure"], self.params["fluid.tank_pressure"])
 
     @classmethod
-    def from_yaml(cls, path: str | pathlib.Path) -> "Plant":
-        return cls(load_params(path), source=str(path))
+    def from_yaml(cls, path: str | pathlib.Path, overrides: dict | None = None) -> "Plant":
+        return cls(load_params(path, overrides), source=str(path))
 
     @property
     def area_a_m2(self) -> float:
@@ -114,6 +105,18 @@ class Plant:
         """One step; returns the C return code (the state is unchanged on error)."""
         inputs = ffi.new("svsdp_plant_inputs_t *", (wm_ref_radps, valve_a_cmd, valve_b_cmd, load_force_N))
         return lib.svsdp_plant_step(self.model, self.state, inputs, self.dt_s if dt_s is None else dt_s)
+
+    def advance(self, wm_ref_radps: float, valve_a_cmd: float, valve_b_cmd: float, load_force_N: float,
+                n_steps: int) -> None:
+        """n_steps steps of the configured size with constant inputs (one
+        control period); raises PlantError on a failed step."""
+        inputs = self._held
+        inputs.wm_ref_radps, inputs.valve_a_cmd, inputs.valve_b_cmd = wm_ref_radps, valve_a_cmd, valve_b_cmd
+        inputs.load_force_N = load_force_N
+        for _ in range(n_steps):
+            rc = lib.svsdp_plant_step(self.model, self.state, inputs, self.dt_s)
+            if rc != lib.SVSDP_PLANT_OK:
+                raise PlantError(rc, f"step at t = {self.state.t_s:.6f} s")
 
     def rollout(self, inputs: np.ndarray, log_every: int = 1, dt_s: float | None = None) -> np.ndarray:
         """Run len(inputs) steps (a structured array of INPUT_DTYPE); return the

@@ -14,9 +14,17 @@ INPUTS = {
     "valve_a_cmd": ("1", "valve_a_cmd"),
     "valve_b_cmd": ("1", "valve_b_cmd"),
     "load_force": ("N", "load_force_N"),
+    "load_flow": ("m^3/s", None),   # level-only: the load flow QL the level test steps
 }
+# which inputs each mode reads
+MODE_INPUTS = {"open-loop": {"speed_ref", "valve_a_cmd", "valve_b_cmd", "load_force"},
+               "closed-loop": {"load_force"},
+               "level-only": {"load_flow", "load_force"}}
+REQUESTS = ("enable", "disable", "move", "hold", "resume", "reset_fault")
+STATE_NAMES = ("DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT")
 INITIAL = {"position": "m", "pressure_a": "Pa", "pressure_b": "Pa"}
-TOP_KEYS = {"scenario", "description", "duration", "log_period", "initial", "inputs"}
+TOP_KEYS = {"scenario", "description", "mode", "duration", "log_period", "control_period", "initial", "inputs",
+            "sequence"}
 TABLE_KEYS = {"unit", "interpolation", "points"}
 
 
@@ -46,6 +54,9 @@ class Scenario:
     pA0_Pa: float
     pB0_Pa: float
     inputs: dict[str, Table]
+    mode: str = "open-loop"
+    control_period_s: float = 1e-3
+    sequence: list = dataclasses.field(default_factory=list)
 
     def input_at(self, name: str, t_s: np.ndarray) -> np.ndarray:
         table = self.inputs.get(name)
@@ -74,15 +85,54 @@ def load(path: str | pathlib.Path) -> Scenario:
         if key not in INITIAL:
             raise config.ConfigError(path, f"initial.{key}", f"unknown key; allowed {sorted(INITIAL)}")
     init = {key: config.quantity(path, f"initial.{key}", initial.get(key), unit) for key, unit in INITIAL.items()}
+    mode = doc.get("mode", "open-loop")
+    if mode not in MODE_INPUTS:
+        raise config.ConfigError(path, "mode", f"{mode!r}; expected one of {sorted(MODE_INPUTS)}")
     tables = {}
     for name, node in (doc["inputs"] or {}).items():
         key = f"inputs.{name}"
-        if name not in INPUTS:
-            raise config.ConfigError(path, key, f"unknown input; allowed {sorted(INPUTS)}")
+        if name not in MODE_INPUTS[mode]:
+            raise config.ConfigError(path, key, f"unknown input for mode {mode}; allowed {sorted(MODE_INPUTS[mode])}")
         tables[name] = _table(path, key, node, INPUTS[name][0])
+    control_period = config.quantity(path, "control_period",
+                                     doc.get("control_period", {"value": 1e-3, "unit": "s"}), "s")
+    if control_period <= 0:
+        raise config.ConfigError(path, "control_period", f"{control_period} s must be positive")
+    sequence = [_sequence_step(path, f"sequence[{i}]", step) for i, step in enumerate(doc.get("sequence") or [])]
+    if sequence and mode != "closed-loop":
+        raise config.ConfigError(path, "sequence", f"only closed-loop scenarios have a sequence (mode {mode})")
     return Scenario(name=str(doc["scenario"]), description=str(doc.get("description", "")), path=path,
                     duration_s=duration, log_period_s=log_period, x0_m=init["position"],
-                    pA0_Pa=init["pressure_a"], pB0_Pa=init["pressure_b"], inputs=tables)
+                    pA0_Pa=init["pressure_a"], pB0_Pa=init["pressure_b"], inputs=tables, mode=mode,
+                    control_period_s=control_period, sequence=sequence)
+
+
+def _sequence_step(path, key: str, step) -> dict:
+    """One step of a closed-loop sequence: a request, or a wait."""
+    if not isinstance(step, dict) or len(set(step) & {"request", "wait", "wait_state", "wait_until"}) != 1:
+        raise config.ConfigError(path, key, "expected one of {request: NAME[, target]}, {wait: DURATION}, "
+                                            "{wait_state: STATE}, {wait_until: TIME}")
+    if "request" in step:
+        name = step["request"]
+        if name not in REQUESTS:
+            raise config.ConfigError(path, f"{key}.request", f"{name!r}; expected one of {list(REQUESTS)}")
+        allowed = {"request", "target"} if name == "move" else {"request"}
+        if set(step) - allowed:
+            raise config.ConfigError(path, key, f"unknown field(s) {sorted(set(step) - allowed)}")
+        if name == "move":
+            if "target" not in step:
+                raise config.ConfigError(path, f"{key}.target", "a move needs a target (unit 'm')")
+            return {"request": name, "target_m": config.quantity(path, f"{key}.target", step["target"], "m")}
+        return {"request": name}
+    if "wait_state" in step:
+        if step["wait_state"] not in STATE_NAMES:
+            raise config.ConfigError(path, f"{key}.wait_state", f"{step['wait_state']!r}; expected one of {list(STATE_NAMES)}")
+        return {"wait_state": step["wait_state"]}
+    kind = "wait" if "wait" in step else "wait_until"
+    seconds = config.quantity(path, f"{key}.{kind}", step[kind], "s")
+    if seconds < 0:
+        raise config.ConfigError(path, f"{key}.{kind}", f"{seconds} s must not be negative")
+    return {kind: seconds}
 
 
 def _table(path, key: str, node, unit: str) -> Table:

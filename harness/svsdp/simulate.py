@@ -16,7 +16,8 @@ def plant_inputs(scenario: Scenario, dt_s: float) -> np.ndarray:
     t_mid = (np.arange(n) + 0.5) * dt_s
     inputs = np.zeros(n, dtype=INPUT_DTYPE)
     for name, (_unit, field) in INPUTS.items():
-        inputs[field] = scenario.input_at(name, t_mid)
+        if field is not None:
+            inputs[field] = scenario.input_at(name, t_mid)
     return inputs
 
 

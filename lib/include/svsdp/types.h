@@ -23,6 +23,7 @@
 #ifdef SVSDP_REAL_FLOAT
 typedef float svsdp_real;
 #define svsdp_sqrt sqrtf
+#define svsdp_cbrt cbrtf
 #define svsdp_fabs fabsf
 #define svsdp_tan tanf
 #define svsdp_exp expf
@@ -32,6 +33,7 @@ typedef float svsdp_real;
 #else
 typedef double svsdp_real;
 #define svsdp_sqrt sqrt
+#define svsdp_cbrt cbrt
 #define svsdp_fabs fabs
 #define svsdp_tan tan
 #define svsdp_exp exp

@@ -1,0 +1,128 @@
+"""The C99 controller (svsdp_controller) designed from the plant parameters."""
+from __future__ import annotations
+
+import math
+import pathlib
+
+from . import config
+from . import lib as libmod
+
+# configs/controller.yaml key -> (unit, field of svsdp_design_targets_t)
+TARGETS = {
+    "design.pset": ("Pa", "pset_Pa"),
+    "design.motion_damping": ("1", "motion_damping"),
+    "design.motion_crossover_ratio": ("1", "motion_crossover_ratio"),
+    "design.motion_corner_ratio": ("1", "motion_corner_ratio"),
+    "design.motion_highpass_ratio": ("1", "motion_highpass_ratio"),
+    "design.level_crossover_ratio": ("1", "level_crossover_ratio"),
+    "design.level_corner_ratio": ("1", "level_corner_ratio"),
+    "design.level_filter_ratio": ("1", "level_filter_ratio"),
+    "design.level_filter_damping": ("1", "level_filter_damping"),
+    "design.friction_velocity": ("m/s", "friction_velocity_mps"),
+    "design.direction_hysteresis": ("rad/s", "direction_hysteresis_radps"),
+    "design.valve_dp_min": ("Pa", "valve_dp_min_Pa"),
+    "design.valve_capacity_margin": ("1", "valve_capacity_margin"),
+    "trajectory.v_max": ("m/s", "v_max_mps"),
+    "trajectory.a_max": ("m/s^2", "a_max_mps2"),
+    "trajectory.j_max": ("m/s^3", "j_max_mps3"),
+    "trajectory.end_margin": ("m", "end_margin_m"),
+    "supervisor.following_error_max": ("m", "following_error_max_m"),
+    "supervisor.pressure_max": ("Pa", "pressure_max_Pa"),
+    "supervisor.pressure_rate_max": ("Pa/s", "pressure_rate_max_Paps"),
+    "supervisor.position_rate_max": ("m/s", "position_rate_max_mps"),
+    "supervisor.pressurize_timeout": ("s", "pressurize_timeout_s"),
+    "supervisor.pressurize_dither": ("m", "pressurize_dither_m"),
+    "supervisor.pressurize_period": ("s", "pressurize_period_s"),
+    "supervisor.safe_valve_a_cmd": ("1", "safe_valve_a_cmd"),
+    "supervisor.safe_valve_b_cmd": ("1", "safe_valve_b_cmd"),
+}
+ESTIMATES = {"estimates.friction_scale": "1", "estimates.mass_scale": "1"}
+
+# svsdp_design_model_t field -> plant.yaml key
+MODEL = {
+    "piston_diameter_m": "cylinder.piston_diameter", "rod_diameter_m": "cylinder.rod_diameter",
+    "stroke_m": "cylinder.stroke", "dead_volume_a_m3": "cylinder.dead_volume_a",
+    "dead_volume_b_m3": "cylinder.dead_volume_b", "moving_mass_kg": "mechanics.moving_mass",
+    "viscous_friction_Nspm": "mechanics.viscous_friction", "coulomb_friction_N": "mechanics.coulomb_friction",
+    "bulk_modulus_oil_Pa": "fluid.bulk_modulus_oil", "air_fraction": "fluid.air_fraction",
+    "polytropic_index": "fluid.polytropic_index", "atmospheric_pressure_Pa": "fluid.atmospheric_pressure",
+    "tank_pressure_Pa": "fluid.tank_pressure", "p1_displacement_m3prad": "pumps.p1_displacement",
+    "p2_displacement_m3prad": "pumps.p2_displacement", "p3_displacement_m3prad": "pumps.p3_displacement",
+    "valve_flow_coefficient": "valve.flow_coefficient", "valve_natural_frequency_radps": "valve.natural_frequency",
+    "valve_damping": "valve.damping", "drive_natural_frequency_radps": "drive.natural_frequency",
+    "drive_damping": "drive.damping", "drive_speed_limit_radps": "drive.speed_limit",
+}
+
+STATES = ["DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT"]
+REQUESTS = {"none": 0, "enable": 1, "disable": 2, "move": 3, "hold": 4, "resume": 5, "reset_fault": 6}
+REFUSALS = ["NONE", "NOT_IN_THIS_STATE", "FAULT_PRESENT", "TARGET_INVALID", "UNKNOWN_REQUEST", "IN_FAULT"]
+FAULTS = ["SENSOR_INVALID", "POSITION_RANGE", "PRESSURE_RANGE", "SPEED_RANGE", "POSITION_RATE",
+          "PRESSURE_RATE", "FOLLOWING_ERROR", "PRESSURIZE_TIMEOUT", "EXTERNAL", "CONTROL_INVALID"]
+
+
+def fault_names(bits: int) -> list[str]:
+    return [name for i, name in enumerate(FAULTS) if bits & (1 << i)]
+
+
+def load_config(path: str | pathlib.Path, overrides: dict | None = None) -> dict[str, float]:
+    """configs/controller.yaml, every key and unit checked."""
+    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
+    expected = {key: unit for key, (unit, _field) in TARGETS.items()} | ESTIMATES
+    values = {}
+    for key, node in config.iter_quantities(doc):
+        if key not in expected:
+            raise config.ConfigError(path, key, f"unknown key; known: {', '.join(sorted(expected))}")
+        values[key] = config.quantity(path, key, node, expected[key], require_status=True)
+    missing = sorted(set(expected) - set(values))
+    if missing:
+        raise config.ConfigError(path, missing[0], f"missing (unit '{expected[missing[0]]}')")
+    return values
+
+
+class Controller:
+    """svsdp_controller with gains from svsdp_design; one instance, one state."""
+
+    def __init__(self, plant_params: dict, controller_values: dict, real: str = "double"):
+        self.ffi, self.lib = libmod.load(real)
+        ffi, lib = self.ffi, self.lib
+        self.real = real
+        model = ffi.new("svsdp_design_model_t *")
+        for field, key in MODEL.items():
+            setattr(model, field, plant_params[key])
+        for i, v in enumerate(plant_params["valve.opening_at_command"]):
+            model.valve_opening_at_command[i] = v
+        model.coulomb_friction_N *= controller_values["estimates.friction_scale"]
+        model.viscous_friction_Nspm *= controller_values["estimates.friction_scale"]
+        model.moving_mass_kg *= controller_values["estimates.mass_scale"]
+        targets = ffi.new("svsdp_design_targets_t *")
+        for key, (_unit, field) in TARGETS.items():
+            setattr(targets, field, controller_values[key])
+        self.model, self.targets = model, targets
+        self.params = ffi.new("svsdp_controller_params_t *")
+        self.report_c = ffi.new("svsdp_design_report_t *")
+        rc = lib.svsdp_design(model, targets, self.params, self.report_c)
+        if rc != lib.SVSDP_OK:
+            raise ValueError(f"controller design refused the parameters (code {rc})")
+        self.state = ffi.new("svsdp_controller_state_t *")
+        self.inputs = ffi.new("svsdp_controller_inputs_t *")
+        self.outputs = ffi.new("svsdp_controller_outputs_t *")
+
+    @property
+    def report(self) -> dict:
+        r = self.report_c
+        return {name: getattr(r, name) for name in dir(r)}
+
+    def reset(self, x0_m: float) -> None:
+        rc = self.lib.svsdp_controller_init(self.params, self.state, x0_m)
+        if rc != self.lib.SVSDP_OK:
+            raise ValueError(f"svsdp_controller_init failed (code {rc})")
+
+    def step(self, x_m, pA_Pa, pB_Pa, wm_radps, dt_s, request: str = "none", target_m: float = math.nan,
+             external_faults: int = 0):
+        i = self.inputs
+        i.x_m, i.pA_Pa, i.pB_Pa, i.wm_radps, i.dt_s = x_m, pA_Pa, pB_Pa, wm_radps, dt_s
+        i.request = REQUESTS[request]
+        i.target_m = target_m
+        i.external_faults = external_faults
+        self.lib.svsdp_controller_step(self.params, self.state, i, self.outputs)
+        return self.outputs

@@ -1,0 +1,88 @@
+/*
+ * svsdp/controller.h - the SvSDP drive controller: one block composing the
+ * whole library (DESIGN.md section 6, data flow of one cycle):
+ *
+ *   plausibility + requests (supervisor) -> W2 (pL, pH) -> references
+ *   (trajectory, hold position, pressurizing dither) -> motion controller
+ *   (QL) -> level reference + controller (QH, clamped by the feasibility
+ *   bound and the valve capacity) -> SCM + W1 -> valve flow-to-command
+ *   inversion -> outputs.
+ *
+ * In DISABLED and FAULT the outputs are the safe ones (zero speed, the safe
+ * valve commands), from the very cycle the state is entered. The position
+ * integrator is never reset by a mode change: while a load is held it
+ * carries the load pressure. Gains come from svsdp_design (svsdp/design.h).
+ * Cost: O(1) per step; see `make bench` for instructions per step.
+ */
+#ifndef SVSDP_CONTROLLER_H
+#define SVSDP_CONTROLLER_H
+
+#include "svsdp/decoupler.h"
+#include "svsdp/level.h"
+#include "svsdp/motion.h"
+#include "svsdp/supervisor.h"
+#include "svsdp/trajectory.h"
+#include "svsdp/types.h"
+#include "svsdp/valve.h"
+
+typedef struct {
+    svsdp_decoupler_params_t decoupler;
+    svsdp_motion_params_t motion;
+    svsdp_level_params_t level;
+    svsdp_valve_params_t valve;          /* both proportional valves */
+    svsdp_trajectory_params_t trajectory;
+    svsdp_supervisor_params_t supervisor;
+    svsdp_real valve_a_capacity_margin;  /* fraction of the full-open flow QH may ask for, (0, 1] */
+    svsdp_real safe_valve_a_cmd;         /* valve commands in DISABLED and FAULT, [0, 1] */
+    svsdp_real safe_valve_b_cmd;
+    svsdp_real pressurize_dither_m;      /* amplitude of the pressurizing motion, >= 0 */
+    svsdp_real pressurize_period_s;      /* its period, > 0 */
+} svsdp_controller_params_t;
+
+typedef struct {
+    svsdp_scm_state_t scm;
+    svsdp_motion_state_t motion;
+    svsdp_level_state_t level;
+    svsdp_trajectory_state_t trajectory;
+    svsdp_trajectory_outputs_t reference; /* the trajectory at this cycle's measurement time */
+    svsdp_supervisor_state_t supervisor;
+    svsdp_real hold_x_m;                 /* position reference when not tracking */
+    svsdp_real resume_target_m;          /* target of the move a HOLD interrupted */
+    svsdp_real dither_phase_s;
+    svsdp_real last_x_ref_m;             /* last cycle's reference, for the following error */
+} svsdp_controller_state_t;
+
+typedef struct {
+    svsdp_real x_m, pA_Pa, pB_Pa, wm_radps;  /* measurements, gauge pressures */
+    svsdp_real dt_s;                         /* time since the last step, > 0 */
+    svsdp_request_t request;                 /* SVSDP_REQUEST_NONE most cycles */
+    svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
+    unsigned external_faults;                /* SVSDP_FAULT_* from the caller (I/O) */
+} svsdp_controller_inputs_t;
+
+typedef struct {
+    /* actuator commands */
+    svsdp_real wm_ref_radps;
+    svsdp_real valve_a_cmd, valve_b_cmd;     /* [0, 1] */
+    /* what the controller did (telemetry) */
+    svsdp_real x_ref_m, v_ref_mps, a_ref_mps2;
+    svsdp_real pL_Pa, pH_Pa, pH_ref_Pa;
+    svsdp_real ql_m3ps, qh_m3ps, qh_max_m3ps;
+    svsdp_real q_av_ref_m3ps, q_bv_ref_m3ps;
+    svsdp_real kad_m3psPa, h;
+    int state;                               /* svsdp_state_t */
+    unsigned faults;                         /* latched SVSDP_FAULT_* */
+    int refusal;                             /* svsdp_refusal_t of this cycle's request */
+    unsigned flags;                          /* SVSDP_FLAG_* of the blocks, ORed */
+} svsdp_controller_outputs_t;
+
+/* Check every block's parameters and start DISABLED at position x0_m.
+ * SVSDP_OK, SVSDP_E_NULL or SVSDP_E_PARAM. */
+int svsdp_controller_init(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
+                          svsdp_real x0_m);
+
+/* One control cycle. Never fails; see the outputs' state, faults, refusal. */
+void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
+                           const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
+
+#endif /* SVSDP_CONTROLLER_H */

@@ -1,0 +1,81 @@
+/*
+ * svsdp/motion.h - motion controller (paper section 7.2, fig. 8) with a
+ * load-pressure feed-forward (docs/control.md).
+ *
+ *   QL = Ap (v_ref + tau a_ref + PI(x_ref - x))             velocity feed-forward + position PI
+ *        - Kad(x) HP(pL - pL_ff) + C_L(x) d(pL_ff)/dt        damping, load feed-forward
+ *   pL_ff = (m a_ref + Bv v_ref + F_C tanh(v_ref / v_eps)) / Ap
+ *
+ * HP is a first-order high-pass (corner well below omega_h): the damping
+ * acts on the dynamic load pressure only. Without it Kad pL is a leak: a
+ * static load or stiction holds pL away from pL_ff and the position
+ * integrator has to cancel Kad pL, and at standstill, where friction
+ * behaves like a stiff damper, the position loop's gain drops by the ratio
+ * Ap^2 / (Kad b_friction), about a hundredfold here (docs/control.md).
+ *
+ * Kad(x) gives the load-pressure loop the damping ratio zeta at the measured
+ * position (scheduled, since the hydraulic stiffness triples from mid stroke
+ * to the short-stroke end); C_L(x) = H VA / (beta (alpha + H)) is the
+ * load-pressure capacitance. tau advances the feed-forward by the drive's
+ * lag. The PI output is a velocity correction (m/s); its integrator carries
+ * any static load (Kad pL) and is never reset by the controller.
+ * Cost: O(1), one sqrt and one tanh per step.
+ */
+#ifndef SVSDP_MOTION_H
+#define SVSDP_MOTION_H
+
+#include "svsdp/decoupler.h"
+#include "svsdp/filter.h"
+#include "svsdp/pi.h"
+#include "svsdp/types.h"
+
+typedef struct {
+    svsdp_real bulk_modulus_Pa;      /* design beta for C_L and Kad */
+    svsdp_real moving_mass_kg;       /* estimate for the feed-forward and Kad */
+    svsdp_real viscous_friction_Nspm;  /* estimate, >= 0 */
+    svsdp_real coulomb_friction_N;   /* estimate, >= 0 */
+    svsdp_real friction_velocity_mps;  /* v_eps of the tanh, > 0 */
+    svsdp_real damping_ratio;        /* zeta of the load-pressure loop, (0, 2] */
+    svsdp_real drive_lag_s;          /* tau, >= 0 */
+    svsdp_real ql_max_m3ps;          /* |QL| limit (the speed limit as flow), > 0 */
+    svsdp_pi_params_t position_pi;   /* kp in 1/s, ti_s, limits in m/s */
+    svsdp_lowpass1_params_t pressure_lowpass; /* HP = 1 - this; tau = 1/corner */
+} svsdp_motion_params_t;
+
+typedef struct {
+    svsdp_pi_state_t pi;
+    svsdp_lowpass1_state_t pressure_lowpass;
+    svsdp_real ql_m3ps;              /* last output, held on invalid input */
+} svsdp_motion_state_t;
+
+typedef struct {
+    svsdp_real x_ref_m, v_ref_mps, a_ref_mps2, j_ref_mps3;  /* reference and its derivatives */
+    svsdp_real x_m;                  /* measured position */
+    svsdp_real dt_s;
+} svsdp_motion_inputs_t;
+
+typedef struct {
+    svsdp_real ql_m3ps;              /* load flow command, |ql| <= ql_max */
+    svsdp_real error_m;              /* x_ref - x */
+    svsdp_real kad_m3psPa;           /* scheduled Kad */
+    svsdp_real capacitance_m3pPa;    /* C_L at x */
+    svsdp_real pL_ff_Pa;             /* load-pressure feed-forward */
+    svsdp_real correction_mps;       /* PI output */
+    unsigned flags;                  /* SATURATED (ql or PI), INPUT_INVALID */
+} svsdp_motion_outputs_t;
+
+/* SVSDP_OK, SVSDP_E_NULL, SVSDP_E_PARAM (any value out of its range). The
+ * integrator starts at 0. */
+int svsdp_motion_init(const svsdp_motion_params_t *params, svsdp_motion_state_t *state);
+
+/* Kad and C_L at geometry g (exposed for the design and the analysis). */
+void svsdp_motion_schedule(const svsdp_motion_params_t *params, const svsdp_decoupler_params_t *dec,
+                           const svsdp_w2_t *g, svsdp_real *kad_m3psPa, svsdp_real *capacitance_m3pPa);
+
+/* One cycle with the geometry and load pressure of W2. On a NaN/inf input
+ * the last flow is held and INPUT_INVALID raised (the state untouched). */
+void svsdp_motion_step(const svsdp_motion_params_t *params, const svsdp_decoupler_params_t *dec,
+                       svsdp_motion_state_t *state, const svsdp_w2_t *g,
+                       const svsdp_motion_inputs_t *in, svsdp_motion_outputs_t *out);
+
+#endif /* SVSDP_MOTION_H */

@@ -1,0 +1,219 @@
+/* The composed drive controller (svsdp/controller.h). */
+#include "svsdp/controller.h"
+
+#include <stddef.h>
+
+#include "svsdp/limit.h"
+
+static int enabled(int st) {
+    return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
+           st == SVSDP_STATE_HOLD;
+}
+
+/* The trajectory and its reference at rest at x. */
+static void rest_at(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, svsdp_real x) {
+    (void)svsdp_trajectory_init(&p->trajectory, &s->trajectory, x);
+    s->reference.x_m = x;
+    s->reference.v_mps = s->reference.a_mps2 = s->reference.j_mps3 = SVSDP_R(0.0);
+    s->reference.moving = 0;
+    s->reference.flags = 0u;
+}
+
+int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, svsdp_real x0_m) {
+    if (p == NULL || s == NULL) {
+        return SVSDP_E_NULL;
+    }
+    int rc = svsdp_decoupler_check(&p->decoupler);
+    if (rc == SVSDP_OK) rc = svsdp_valve_check(&p->valve);
+    if (rc == SVSDP_OK) rc = svsdp_motion_init(&p->motion, &s->motion);
+    if (rc == SVSDP_OK) rc = svsdp_level_init(&p->level, &s->level);
+    if (rc == SVSDP_OK) rc = svsdp_supervisor_init(&p->supervisor, &s->supervisor);
+    if (rc != SVSDP_OK) {
+        return rc;
+    }
+    const svsdp_real x0 = svsdp_fmin(svsdp_fmax(x0_m, p->trajectory.x_min_m), p->trajectory.x_max_m);
+    rc = svsdp_trajectory_init(&p->trajectory, &s->trajectory, x0);
+    if (rc != SVSDP_OK) {
+        return rc;
+    }
+    rest_at(p, s, x0);
+    const svsdp_real margin = p->valve_a_capacity_margin;
+    if (!svsdp_finite(margin) || !(margin > SVSDP_R(0.0)) || margin > SVSDP_R(1.0) ||
+        !svsdp_finite(p->safe_valve_a_cmd) || p->safe_valve_a_cmd < SVSDP_R(0.0) || p->safe_valve_a_cmd > SVSDP_R(1.0) ||
+        !svsdp_finite(p->safe_valve_b_cmd) || p->safe_valve_b_cmd < SVSDP_R(0.0) || p->safe_valve_b_cmd > SVSDP_R(1.0) ||
+        !svsdp_finite(p->pressurize_dither_m) || p->pressurize_dither_m < SVSDP_R(0.0) ||
+        !svsdp_finite(p->pressurize_period_s) || !(p->pressurize_period_s > SVSDP_R(0.0))) {
+        return SVSDP_E_PARAM;
+    }
+    svsdp_scm_init(&s->scm);
+    s->hold_x_m = x0;
+    s->resume_target_m = x0;
+    s->dither_phase_s = SVSDP_R(0.0);
+    s->last_x_ref_m = x0;
+    return SVSDP_OK;
+}
+
+/* Triangle wave of amplitude a and period T at phase t (no trig needed). */
+static svsdp_real triangle(svsdp_real a, svsdp_real period, svsdp_real t) {
+    const svsdp_real u = t / period; /* t is kept in [0, period) */
+    const svsdp_real tri = u < SVSDP_R(0.25) ? SVSDP_R(4.0) * u
+                           : (u < SVSDP_R(0.75) ? SVSDP_R(2.0) - SVSDP_R(4.0) * u : SVSDP_R(4.0) * u - SVSDP_R(4.0));
+    return a * tri;
+}
+
+/* Requests that touch the trajectory, applied after the supervisor accepted. */
+static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+                                      const svsdp_controller_inputs_t *in, unsigned present) {
+    if ((in->request == SVSDP_REQUEST_RESUME || in->request == SVSDP_REQUEST_MOVE) &&
+        s->trajectory.moving) {
+        return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* a stop is still running */
+    }
+    const svsdp_refusal_t refusal =
+        svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, in->target_m, present);
+    if (refusal != SVSDP_REFUSAL_NONE) {
+        return refusal;
+    }
+    switch (in->request) {
+    case SVSDP_REQUEST_ENABLE: {
+        /* start from where the piston is: no jump in the reference */
+        const svsdp_real x = svsdp_fmin(svsdp_fmax(in->x_m, p->trajectory.x_min_m), p->trajectory.x_max_m);
+        rest_at(p, s, x);
+        s->hold_x_m = x;
+        s->dither_phase_s = SVSDP_R(0.0);
+        break;
+    }
+    case SVSDP_REQUEST_MOVE:
+        s->resume_target_m = in->target_m;
+        (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, in->target_m);
+        break;
+    case SVSDP_REQUEST_HOLD:
+        (void)svsdp_trajectory_stop(&p->trajectory, &s->trajectory);
+        break;
+    case SVSDP_REQUEST_RESUME:
+        (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, s->resume_target_m);
+        break;
+    default:
+        break;
+    }
+    return SVSDP_REFUSAL_NONE;
+}
+
+static void safe_outputs(const svsdp_controller_params_t *p, svsdp_controller_outputs_t *out) {
+    out->wm_ref_radps = SVSDP_R(0.0);
+    out->valve_a_cmd = p->safe_valve_a_cmd;
+    out->valve_b_cmd = p->safe_valve_b_cmd;
+    out->ql_m3ps = out->qh_m3ps = out->qh_max_m3ps = SVSDP_R(0.0);
+    out->q_av_ref_m3ps = out->q_bv_ref_m3ps = SVSDP_R(0.0);
+}
+
+void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+                           const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out) {
+    out->flags = 0u;
+    svsdp_supervisor_inputs_t sup;
+    sup.x_m = in->x_m;
+    sup.pA_Pa = in->pA_Pa;
+    sup.pB_Pa = in->pB_Pa;
+    sup.wm_radps = in->wm_radps;
+    sup.following_error_m = s->last_x_ref_m - in->x_m;
+    sup.move_finished = 0;
+    sup.external_faults = in->external_faults;
+    sup.control_faults = 0u;
+    sup.dt_s = in->dt_s;
+    if (!svsdp_finite(sup.following_error_m)) {
+        sup.following_error_m = SVSDP_R(0.0);
+    }
+    unsigned present = svsdp_supervisor_check(&p->supervisor, &s->supervisor, &sup);
+    out->refusal = (int)handle_request(p, s, in, present);
+
+    const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
+                            in->dt_s > SVSDP_R(0.0);
+    svsdp_w2_t g;
+    svsdp_decoupler_w2(&p->decoupler, measured_ok ? in->x_m : s->hold_x_m, measured_ok ? in->pA_Pa : SVSDP_R(0.0),
+                       measured_ok ? in->pB_Pa : SVSDP_R(0.0), &g);
+    out->pL_Pa = g.pL_Pa;
+    out->pH_Pa = g.pH_Pa;
+    out->h = g.h;
+
+    if (enabled(s->supervisor.state) && measured_ok && present == 0u) {
+        /* the reference at the measurement time; the trajectory then
+         * advances to the next cycle's time */
+        const svsdp_trajectory_outputs_t tout = s->reference;
+        const svsdp_trajectory_inputs_t tin = {in->dt_s};
+        svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
+        sup.move_finished = !tout.moving && !s->trajectory.moving;
+        svsdp_real x_ref = tout.x_m;
+        if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
+            s->dither_phase_s += in->dt_s;
+            if (s->dither_phase_s >= p->pressurize_period_s) {
+                s->dither_phase_s -= p->pressurize_period_s;
+            }
+            x_ref += triangle(p->pressurize_dither_m, p->pressurize_period_s, s->dither_phase_s);
+        }
+        out->x_ref_m = x_ref;
+        out->v_ref_mps = tout.v_mps;
+        out->a_ref_mps2 = tout.a_mps2;
+
+        /* motion: QL */
+        svsdp_motion_inputs_t min;
+        min.x_ref_m = x_ref;
+        min.v_ref_mps = tout.v_mps;
+        min.a_ref_mps2 = tout.a_mps2;
+        min.j_ref_mps3 = tout.j_mps3;
+        min.x_m = in->x_m;
+        min.dt_s = in->dt_s;
+        svsdp_motion_outputs_t mout;
+        svsdp_motion_step(&p->motion, &p->decoupler, &s->motion, &g, &min, &mout);
+        out->kad_m3psPa = mout.kad_m3psPa;
+
+        /* level: QH within the feasibility bound and the valve capacity */
+        const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, &s->scm, &g, mout.ql_m3ps);
+        const svsdp_real ah = g.alpha + g.h;
+        const svsdp_real cap_a = p->valve_a_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), in->pA_Pa);
+        const svsdp_real cap_b = p->valve_a_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), in->pB_Pa);
+        const svsdp_real qh_min = qh_max - ah * ah / g.alpha * svsdp_fmin(cap_a, cap_b / g.h);
+        svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s};
+        svsdp_level_outputs_t lout;
+        svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
+
+        /* W1 and the valve inversion */
+        svsdp_w1_t w1;
+        svsdp_decoupler_w1(&p->decoupler, &s->scm, &g, mout.ql_m3ps, lout.qh_m3ps, &w1);
+        unsigned vflags = 0u;
+        out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
+        out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
+        out->wm_ref_radps = w1.wm_radps;
+        out->ql_m3ps = mout.ql_m3ps;
+        out->qh_m3ps = lout.qh_m3ps;
+        out->qh_max_m3ps = qh_max;
+        out->pH_ref_Pa = lout.pH_ref_Pa;
+        out->q_av_ref_m3ps = w1.q_av_m3ps;
+        out->q_bv_ref_m3ps = w1.q_bv_m3ps;
+        out->flags |= mout.flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID);
+        if (!svsdp_finite(out->wm_ref_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
+            ((mout.flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
+            present |= SVSDP_FAULT_CONTROL_INVALID;
+        }
+    } else {
+        out->x_ref_m = in->x_m;
+        out->v_ref_mps = out->a_ref_mps2 = SVSDP_R(0.0);
+        out->pH_ref_Pa = SVSDP_R(0.0);
+        out->kad_m3psPa = SVSDP_R(0.0);
+    }
+
+    const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
+    svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    if (was_pressurizing && s->supervisor.state == SVSDP_STATE_READY) {
+        /* hold where the pressurizing motion left the piston: no step in the error */
+        rest_at(p, s, in->x_m);
+        out->x_ref_m = in->x_m;
+    }
+    if (!enabled(s->supervisor.state)) {
+        safe_outputs(p, out);
+        if (!svsdp_finite(out->x_ref_m)) {
+            out->x_ref_m = s->hold_x_m;
+        }
+    }
+    s->last_x_ref_m = out->x_ref_m;
+    out->state = (int)s->supervisor.state;
+    out->faults = s->supervisor.faults;
+}

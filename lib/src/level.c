@@ -1,0 +1,63 @@
+/* Pressure level control (svsdp/level.h). */
+#include "svsdp/level.h"
+
+#include <stddef.h>
+
+#include "svsdp/limit.h"
+
+int svsdp_level_init(const svsdp_level_params_t *p, svsdp_level_state_t *state) {
+    if (p == NULL || state == NULL) {
+        return SVSDP_E_NULL;
+    }
+    if (!svsdp_finite(p->pset_Pa) || !(p->pset_Pa > SVSDP_R(0.0)) || !svsdp_finite(p->bulk_modulus_Pa) ||
+        !(p->bulk_modulus_Pa > SVSDP_R(0.0)) || !svsdp_finite(p->crossover_radps) ||
+        !(p->crossover_radps > SVSDP_R(0.0))) {
+        return SVSDP_E_PARAM;
+    }
+    const int rc = svsdp_pi_init(&p->pi, &state->pi, SVSDP_R(0.0));
+    if (rc != SVSDP_OK) {
+        return rc;
+    }
+    return svsdp_lowpass2_init(&p->filter, &state->filter, SVSDP_R(0.0));
+}
+
+svsdp_real svsdp_level_reference(const svsdp_level_params_t *p, const svsdp_w2_t *g) {
+    const svsdp_real ah = g->alpha + g->h;
+    const svsdp_real keep_b = g->pL_Pa + ah * p->pset_Pa;
+    const svsdp_real keep_a = (ah * p->pset_Pa - g->h * g->pL_Pa) / g->alpha;
+    return svsdp_fmax(keep_a, keep_b);
+}
+
+void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
+                      const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out) {
+    out->flags = 0u;
+    if (!svsdp_finite(g->pL_Pa) || !svsdp_finite(g->pH_Pa) || !svsdp_finite(in->qh_min_m3ps) ||
+        !svsdp_finite(in->qh_max_m3ps) || !svsdp_finite(in->dt_s) || !(in->dt_s > SVSDP_R(0.0))) {
+        out->flags |= SVSDP_FLAG_INPUT_INVALID;
+        out->qh_m3ps = svsdp_saturate(state->pi.out, in->qh_min_m3ps, in->qh_max_m3ps, SVSDP_R(0.0), NULL);
+        if (!svsdp_finite(out->qh_m3ps)) {
+            out->qh_m3ps = SVSDP_R(0.0);
+        }
+        return;
+    }
+    out->pH_ref_Pa = svsdp_level_reference(p, g);
+    out->error_Pa = out->pH_ref_Pa - g->pH_Pa;
+
+    svsdp_lowpass2_inputs_t fin = {out->error_Pa, in->dt_s};
+    svsdp_lowpass2_outputs_t fout;
+    svsdp_lowpass2_step(&p->filter, &state->filter, &fin, &fout);
+
+    /* gain scheduled with C_H(x): the same crossover at every position */
+    const svsdp_real c_h = g->volume_a_m3 * (g->alpha + g->h) / p->bulk_modulus_Pa;
+    svsdp_pi_inputs_t pin;
+    pin.error = p->crossover_radps * c_h * fout.y;
+    pin.dt_s = in->dt_s;
+    pin.lo = in->qh_min_m3ps;
+    pin.hi = in->qh_max_m3ps;
+    pin.track = 0;
+    pin.track_value = SVSDP_R(0.0);
+    svsdp_pi_outputs_t pout;
+    svsdp_pi_step(&p->pi, &state->pi, &pin, &pout);
+    out->qh_m3ps = pout.out;
+    out->flags |= pout.flags | (fout.flags & SVSDP_FLAG_INPUT_INVALID);
+}

@@ -1,0 +1,92 @@
+/* Motion controller (svsdp/motion.h). */
+#include "svsdp/motion.h"
+
+#include <stddef.h>
+
+#include "svsdp/limit.h"
+
+static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
+static int non_negative(svsdp_real v) { return svsdp_finite(v) && v >= SVSDP_R(0.0); }
+
+int svsdp_motion_init(const svsdp_motion_params_t *p, svsdp_motion_state_t *state) {
+    if (p == NULL || state == NULL) {
+        return SVSDP_E_NULL;
+    }
+    if (!positive(p->bulk_modulus_Pa) || !positive(p->moving_mass_kg) || !non_negative(p->viscous_friction_Nspm) ||
+        !non_negative(p->coulomb_friction_N) || !positive(p->friction_velocity_mps) ||
+        !positive(p->damping_ratio) || p->damping_ratio > SVSDP_R(2.0) || !non_negative(p->drive_lag_s) ||
+        !positive(p->ql_max_m3ps)) {
+        return SVSDP_E_PARAM;
+    }
+    state->ql_m3ps = SVSDP_R(0.0);
+    const int rc = svsdp_pi_init(&p->position_pi, &state->pi, SVSDP_R(0.0));
+    return rc != SVSDP_OK ? rc : svsdp_lowpass1_init(&p->pressure_lowpass, &state->pressure_lowpass, SVSDP_R(0.0));
+}
+
+void svsdp_motion_schedule(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
+                           const svsdp_w2_t *g, svsdp_real *kad, svsdp_real *cap) {
+    const svsdp_real c = g->h * g->volume_a_m3 / (p->bulk_modulus_Pa * (g->alpha + g->h));
+    const svsdp_real b = p->viscous_friction_Nspm / p->moving_mass_kg;
+    const svsdp_real w2 = dec->area_a_m2 * dec->area_a_m2 / (p->moving_mass_kg * c);
+    const svsdp_real z2 = SVSDP_R(4.0) * p->damping_ratio * p->damping_ratio;
+    /* y = Kad/C_L solves (b + y)^2 = 4 zeta^2 (w^2 + b y): the characteristic
+     * polynomial s^2 + (b + y) s + (w^2 + b y) of the load-pressure loop. */
+    const svsdp_real lin = SVSDP_R(2.0) * b - z2 * b;
+    const svsdp_real con = b * b - z2 * w2;
+    const svsdp_real y = SVSDP_R(0.5) * (-lin + svsdp_sqrt(svsdp_fmax(lin * lin - SVSDP_R(4.0) * con, SVSDP_R(0.0))));
+    *kad = svsdp_fmax(y, SVSDP_R(0.0)) * c;
+    *cap = c;
+}
+
+void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
+                       svsdp_motion_state_t *state, const svsdp_w2_t *g, const svsdp_motion_inputs_t *in,
+                       svsdp_motion_outputs_t *out) {
+    out->flags = 0u;
+    if (!svsdp_finite(in->x_ref_m) || !svsdp_finite(in->v_ref_mps) || !svsdp_finite(in->a_ref_mps2) ||
+        !svsdp_finite(in->j_ref_mps3) || !svsdp_finite(in->x_m) || !svsdp_finite(in->dt_s) ||
+        !svsdp_finite(g->pL_Pa) || !(in->dt_s > SVSDP_R(0.0))) {
+        out->flags |= SVSDP_FLAG_INPUT_INVALID;
+        out->ql_m3ps = state->ql_m3ps;
+        return;
+    }
+    const svsdp_real ap = dec->area_a_m2;
+    svsdp_real kad, cap;
+    svsdp_motion_schedule(p, dec, g, &kad, &cap);
+
+    /* Friction-and-inertia feed-forward and its rate (from the jerk). */
+    const svsdp_real th = svsdp_tanh(in->v_ref_mps / p->friction_velocity_mps);
+    const svsdp_real force = p->moving_mass_kg * in->a_ref_mps2 + p->viscous_friction_Nspm * in->v_ref_mps +
+                             p->coulomb_friction_N * th;
+    const svsdp_real force_rate = p->moving_mass_kg * in->j_ref_mps3 + p->viscous_friction_Nspm * in->a_ref_mps2 +
+                                  p->coulomb_friction_N * (SVSDP_R(1.0) - th * th) * in->a_ref_mps2 /
+                                      p->friction_velocity_mps;
+    const svsdp_real pL_ff = force / ap;
+
+    svsdp_pi_inputs_t pin;
+    pin.error = in->x_ref_m - in->x_m;
+    pin.dt_s = in->dt_s;
+    pin.lo = p->position_pi.out_min;
+    pin.hi = p->position_pi.out_max;
+    pin.track = 0;
+    pin.track_value = SVSDP_R(0.0);
+    svsdp_pi_outputs_t pout;
+    svsdp_pi_step(&p->position_pi, &state->pi, &pin, &pout);
+
+    /* damping on the dynamic part of the load-pressure error only */
+    const svsdp_lowpass1_inputs_t lin = {g->pL_Pa - pL_ff, in->dt_s};
+    svsdp_lowpass1_outputs_t lout;
+    svsdp_lowpass1_step(&p->pressure_lowpass, &state->pressure_lowpass, &lin, &lout);
+    const svsdp_real p_dynamic = lin.u - lout.y;
+
+    const svsdp_real v_ff = in->v_ref_mps + p->drive_lag_s * in->a_ref_mps2;
+    const svsdp_real ql = ap * (v_ff + pout.out) - kad * p_dynamic + cap * force_rate / ap;
+
+    out->flags |= pout.flags & SVSDP_FLAG_SATURATED;
+    out->ql_m3ps = svsdp_saturate(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
+    out->error_m = pin.error;
+    out->kad_m3psPa = kad;
+    out->capacitance_m3pPa = cap;
+    out->pL_ff_Pa = pL_ff;
+    out->correction_mps = pout.out;
+    state->ql_m3ps = out->ql_m3ps;
+}
