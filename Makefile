@@ -72,7 +72,7 @@ $(PLANT_LIB): $(PLANT_OBJ)
 
 $(PLANT_EXT_STAMP): $(PLANT_LIB) bindings/build_plant.py bindings/cdef.py $(VENV)/.stamp
 	$(PY) bindings/build_plant.py $(PLANT_LIB) $(BUILD)/cffi
-	cp $(BUILD)/cffi/svsdp/_plant_cffi*.so harness/svsdp/
+	install -m 755 $(BUILD)/cffi/svsdp/_plant_cffi*.so harness/svsdp/
 	@touch $@
 
 lib: $(LIB_ARCHIVES)
@@ -89,7 +89,7 @@ $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 
 $(BUILD)/.lib-cffi-$(1): $(BUILD)/lib/libsvsdp_$(1).a $(LIB_HDR) bindings/build_lib.py bindings/cdef.py $(VENV)/.stamp
 	$(PY) bindings/build_lib.py $(1) $(BUILD)/lib/libsvsdp_$(1).a $(BUILD)/cffi-lib-$(1)
-	cp $(BUILD)/cffi-lib-$(1)/svsdp/_lib_$(1)*.so harness/svsdp/
+	install -m 755 $(BUILD)/cffi-lib-$(1)/svsdp/_lib_$(1)*.so harness/svsdp/
 	@touch $$@
 
 $(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR)
@@ -120,10 +120,11 @@ lib-arm: deps-apt
 test: all lib-test
 	$(VENV)/bin/pytest
 
+# The main job: the closed-loop demo (paper fig. 9) on the simulated plant.
 run: all
 	@mkdir -p $(BUILD)/run
-	$(VENV)/bin/svsdp simulate fig3-open-loop --summary $(BUILD)/run/fig3-summary.json \
-	  --plot $(BUILD)/run/fig3.png --mcap $(BUILD)/run/fig3.mcap
+	$(VENV)/bin/svsdp simulate fig9-tracking --summary $(BUILD)/run/fig9-summary.json \
+	  --plot $(BUILD)/run/fig9.png --mcap $(BUILD)/run/fig9.mcap
 
 bench: all
 	$(PY) bench/bench_plant.py

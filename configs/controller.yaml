@@ -11,9 +11,8 @@ estimates:
 design:
   pset: {value: 30.0e5, unit: Pa, status: source, ref: P, note: "minimum chamber pressure, sec. 7.1"}
   motion_damping: {value: 0.7, unit: "1", status: source, ref: P, note: "Kad for damping 0.7, sec. 7.2"}
-  motion_crossover_ratio: {value: 0.25, unit: "1", status: design, ref: PM, note: "position loop crossover / lowest omega_h"}
+  motion_crossover_ratio: {value: 0.35, unit: "1", status: design, ref: PM, note: "position loop crossover / lowest omega_h"}
   motion_corner_ratio: {value: 4.0, unit: "1", status: design, ref: PM, note: "crossover / PI corner"}
-  motion_highpass_ratio: {value: 0.2, unit: "1", status: design, ref: PM, note: "load-pressure damping high-pass corner / lowest omega_h"}
   level_crossover_ratio: {value: 0.08, unit: "1", status: design, ref: PM, note: "level crossover / valve bandwidth"}
   level_corner_ratio: {value: 5.0, unit: "1", status: design, ref: PM}
   level_filter_ratio: {value: 0.75, unit: "1", status: design, ref: PM, note: "second-order filter wn / valve bandwidth"}

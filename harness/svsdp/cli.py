@@ -16,30 +16,44 @@ def _plant(args):
 
 
 def cmd_simulate(args) -> int:
-    from . import scenario as scenario_mod
-    from .simulate import run_open_loop, summary
+    from .config import parse_overrides
+    from .run import run_scenario
 
-    sc = scenario_mod.load(paths.scenario_path(args.scenario))
-    plant = _plant(args)
-    result = run_open_loop(sc, plant)
-    info = summary(sc, result)
+    run = run_scenario(args.scenario, parse_overrides(args.set), plant_yaml=args.plant,
+                       controller_yaml=args.controller, real=args.real)
+    sc, result, info = run.scenario, run.result, run.summary
     if args.summary:
         pathlib.Path(args.summary).write_text(json.dumps(info, indent=2) + "\n")
     if args.mcap:
-        from .mcap_log import write_open_loop
-        write_open_loop(args.mcap, sc.name, result["log"], result["inputs"])
+        from .mcap_log import write_run
+        write_run(args.mcap, sc.name, result["log"], inputs=result.get("inputs"), controller=result.get("controller"))
     if args.plot:
-        from .plots import open_loop_figure
-        open_loop_figure(args.plot, f"{sc.name}: {sc.description}", result["log"], result["inputs"])
-    print(f"{sc.name}: {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s "
-          f"({info['realtime_factor']:.0f}x real time, step {info['plant_step_s'] * 1e6:.0f} us)")
+        from . import plots
+        title = f"{sc.name}: {sc.description}"
+        if sc.mode == "open-loop":
+            plots.open_loop_figure(args.plot, title, result["log"], result["inputs"])
+        elif sc.mode == "level-only":
+            plots.level_figure(args.plot, title, result["log"], result["controller"])
+        else:
+            plots.tracking_figure(args.plot, title, result["log"], result["controller"])
+    print(f"{sc.name} ({sc.mode}): {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s "
+          f"({info['realtime_factor']:.0f}x real time, plant step {info['plant_step_s'] * 1e6:.0f} us)")
     print(f"  pA {info['min_pA_Pa'] / 1e5:.2f} .. {info['max_pA_Pa'] / 1e5:.2f} bar, "
           f"pB {info['min_pB_Pa'] / 1e5:.2f} .. {info['max_pB_Pa'] / 1e5:.2f} bar, "
           f"final x {info['final_x_m'] * 1e3:.1f} mm, NaN: {'yes' if info['nan_detected'] else 'no'}")
+    if "max_abs_tracking_error_m" in info:
+        print(f"  tracking error max {info['max_abs_tracking_error_m'] * 1e3:.3f} mm, "
+              f"rms {info['rms_tracking_error_m'] * 1e3:.3f} mm; lowest chamber pressure while moving "
+              f"{info['min_chamber_pressure_while_moving_Pa'] / 1e5:.1f} bar; final state {info['final_state']}"
+              + (f", faults {info['faults']}" if info["faults"] else ""))
+    if "min_lower_chamber_after_pset_Pa" in info and info["pset_first_reached_s"] is not None:
+        print(f"  pset {info['pset_Pa'] / 1e5:.0f} bar first reached at {info['pset_first_reached_s']:.3f} s, "
+              f"lower chamber after that >= {info['min_lower_chamber_after_pset_Pa'] / 1e5:.1f} bar")
     for flag, target in (("summary", args.summary), ("MCAP log", args.mcap), ("plot", args.plot)):
         if target:
             print(f"  {flag}: {target}")
-    return 1 if info["nan_detected"] else 0
+    failed = info["nan_detected"] or info.get("final_state") == "FAULT"
+    return 1 if failed else 0
 
 
 def cmd_linearize(args) -> int:
@@ -64,6 +78,12 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--summary", metavar="FILE.json")
     sim.add_argument("--mcap", metavar="FILE.mcap")
     sim.add_argument("--plot", metavar="FILE.png")
+    sim.add_argument("--set", action="append", metavar="DOC.KEY=VALUE",
+                     help="override a config value, DOC = plant, controller or scenario "
+                          "(e.g. controller.estimates.friction_scale=0.8); repeatable")
+    sim.add_argument("--controller", help="controller YAML (default configs/controller.yaml)")
+    sim.add_argument("--real", choices=("double", "float"), default="double",
+                     help="the library build to run (svsdp_real)")
     sim.set_defaults(func=cmd_simulate)
 
     analyze = sub.add_parser("analyze", help="linear analysis")

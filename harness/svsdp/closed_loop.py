@@ -107,3 +107,76 @@ def summary(scenario: Scenario, result: dict) -> dict:
     numeric = [name for name in ctrl.dtype.names if ctrl.dtype[name].kind == "f"]
     info["nan_detected"] = bool(info["nan_detected"] or any(not np.all(np.isfinite(ctrl[n])) for n in numeric))
     return info
+
+
+def run_level_only(scenario: Scenario, plant: Plant, controller: Controller) -> dict:
+    """Paper fig. 7: the pressure level loop alone, with the load flow QL
+    stepped by the scenario instead of the motion controller. Composes the
+    library's blocks (W2, level control, QH bounds, SCM + W1, valve
+    inversion) the way svsdp_controller_step does."""
+    ffi, lib = controller.ffi, controller.lib
+    params = controller.params
+    period = scenario.control_period_s
+    substeps = int(round(period / plant.dt_s))
+    n = int(round(scenario.duration_s / period))
+    plant.reset(scenario.x0_m, scenario.pA0_Pa, scenario.pB0_Pa)
+    level = ffi.new("svsdp_level_state_t *")
+    scm = ffi.new("svsdp_scm_state_t *")
+    if lib.svsdp_level_init(ffi.addressof(params.level), level) != lib.SVSDP_OK:
+        raise ValueError("level controller parameters refused")
+    lib.svsdp_scm_init(scm)
+    g = ffi.new("svsdp_w2_t *")
+    w1 = ffi.new("svsdp_w1_t *")
+    lin = ffi.new("svsdp_level_inputs_t *")
+    lout = ffi.new("svsdp_level_outputs_t *")
+    bounds = ffi.new("svsdp_real[2]")
+    flags = ffi.new("unsigned *")
+    ctrl_dtype = dtype_of(ffi, "svsdp_controller_outputs_t")
+    plant_log = np.zeros(n, dtype=OUTPUT_DTYPE)
+    ctrl_log = np.zeros(n, dtype=ctrl_dtype)
+    t_mid = (np.arange(n) + 0.5) * period
+    ql_table = scenario.input_at("load_flow", np.arange(n) * period)
+    load = scenario.input_at("load_force", t_mid)
+    start = time.perf_counter()
+    for k in range(n):
+        meas = plant.state.out
+        lib.svsdp_decoupler_w2(ffi.addressof(params.decoupler), meas.x_m, meas.pA_Pa, meas.pB_Pa, g)
+        ql = float(ql_table[k])
+        lib.svsdp_controller_qh_bounds(params, scm, g, ql, meas.pA_Pa, meas.pB_Pa, bounds, bounds + 1)
+        lin.qh_min_m3ps, lin.qh_max_m3ps, lin.dt_s = bounds[0], bounds[1], period
+        lib.svsdp_level_step(ffi.addressof(params.level), level, g, lin, lout)
+        lib.svsdp_decoupler_w1(ffi.addressof(params.decoupler), scm, g, ql, lout.qh_m3ps, w1)
+        flags[0] = 0
+        valve_a = lib.svsdp_valve_command(ffi.addressof(params.valve), w1.q_av_m3ps, meas.pA_Pa, flags)
+        valve_b = lib.svsdp_valve_command(ffi.addressof(params.valve), w1.q_bv_m3ps, meas.pB_Pa, flags)
+        plant_log[k] = to_record(plant_ffi, meas, OUTPUT_DTYPE)
+        row = ctrl_log[k]
+        row["wm_ref_radps"], row["valve_a_cmd"], row["valve_b_cmd"] = w1.wm_radps, valve_a, valve_b
+        row["x_ref_m"], row["pL_Pa"], row["pH_Pa"], row["pH_ref_Pa"] = meas.x_m, g.pL_Pa, g.pH_Pa, lout.pH_ref_Pa
+        row["ql_m3ps"], row["qh_m3ps"], row["qh_max_m3ps"] = ql, lout.qh_m3ps, bounds[1]
+        row["q_av_ref_m3ps"], row["q_bv_ref_m3ps"], row["h"] = w1.q_av_m3ps, w1.q_bv_m3ps, g.h
+        row["state"], row["flags"] = STATES.index("TRACKING"), lout.flags | flags[0]
+        ctrl_log[k] = row
+        plant.advance(w1.wm_radps, valve_a, valve_b, float(load[k]), substeps)
+    wall = time.perf_counter() - start
+    return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
+            "cavitation_events": int(plant.state.cavitation_events), "refusals": [], "sequence_done": True}
+
+
+def level_summary(scenario: Scenario, result: dict, pset_Pa: float) -> dict:
+    """fig. 7 figures: the lower chamber pressure once pset was first reached."""
+    from .simulate import summary as open_loop_summary
+
+    info = open_loop_summary(scenario, result)
+    log, ctrl = result["log"], result["controller"]
+    lower = np.minimum(log["pA_Pa"], log["pB_Pa"])
+    reached = np.flatnonzero(lower >= pset_Pa)
+    after = lower[reached[0]:] if reached.size else lower[:0]
+    valve_refs = np.concatenate([ctrl["q_av_ref_m3ps"], ctrl["q_bv_ref_m3ps"]])
+    info.update({
+        "pset_Pa": pset_Pa,
+        "pset_first_reached_s": float(log["t_s"][reached[0]]) if reached.size else None,
+        "min_lower_chamber_after_pset_Pa": float(after.min()) if after.size else None,
+        "min_valve_flow_ref_m3ps": float(valve_refs.min()),
+    })
+    return info

@@ -13,7 +13,6 @@ TARGETS = {
     "design.motion_damping": ("1", "motion_damping"),
     "design.motion_crossover_ratio": ("1", "motion_crossover_ratio"),
     "design.motion_corner_ratio": ("1", "motion_corner_ratio"),
-    "design.motion_highpass_ratio": ("1", "motion_highpass_ratio"),
     "design.level_crossover_ratio": ("1", "level_crossover_ratio"),
     "design.level_corner_ratio": ("1", "level_corner_ratio"),
     "design.level_filter_ratio": ("1", "level_filter_ratio"),

@@ -18,6 +18,14 @@ PLANT_CHANNEL = {
 }
 INPUT_CHANNEL = {"t_s": None, "wm_ref_radps": "wm_ref_radps", "valve_a_cmd": "valve_a_cmd",
                  "valve_b_cmd": "valve_b_cmd", "load_force_N": "load_force_N"}
+# Channel /svsdp/controller: field of the MCAP message -> field of svsdp_controller_outputs_t.
+CONTROLLER_CHANNEL = {
+    "t_s": None, "x_ref_m": "x_ref_m", "xdot_ref_mps": "v_ref_mps", "xddot_ref_mps2": "a_ref_mps2",
+    "pL_Pa": "pL_Pa", "pH_Pa": "pH_Pa", "pH_ref_Pa": "pH_ref_Pa", "ql_m3ps": "ql_m3ps", "qh_m3ps": "qh_m3ps",
+    "qh_max_m3ps": "qh_max_m3ps", "wm_ref_radps": "wm_ref_radps", "q_av_ref_m3ps": "q_av_ref_m3ps",
+    "q_bv_ref_m3ps": "q_bv_ref_m3ps", "valve_a_cmd": "valve_a_cmd", "valve_b_cmd": "valve_b_cmd",
+    "kad_m3psPa": "kad_m3psPa", "h": "h", "state": "state", "faults": "faults", "flags": "flags",
+}
 
 
 def _schema(title: str, fields) -> bytes:
@@ -25,24 +33,28 @@ def _schema(title: str, fields) -> bytes:
                        "properties": {name: {"type": "number"} for name in fields}}).encode()
 
 
-def write_open_loop(path: str | pathlib.Path, scenario_name: str, log: np.ndarray, inputs: np.ndarray) -> None:
-    """Write /svsdp/plant and /svsdp/inputs, one message per log sample."""
+def write_run(path: str | pathlib.Path, scenario_name: str, log: np.ndarray, inputs: np.ndarray | None = None,
+              controller: np.ndarray | None = None) -> None:
+    """One message per log row on /svsdp/plant, and on /svsdp/inputs (open
+    loop) or /svsdp/controller (closed loop) when given."""
+    streams = [("/svsdp/plant", "svsdp.Plant", PLANT_CHANNEL, log)]
+    if inputs is not None:
+        streams.append(("/svsdp/inputs", "svsdp.PlantInputs", INPUT_CHANNEL, inputs))
+    if controller is not None:
+        streams.append(("/svsdp/controller", "svsdp.Controller", CONTROLLER_CHANNEL, controller))
     with open(path, "wb") as stream:
         writer = Writer(stream)
         writer.start(profile="", library="svsdp")
         channels = {}
-        for topic, title, fields in (("/svsdp/plant", "svsdp.Plant", PLANT_CHANNEL),
-                                     ("/svsdp/inputs", "svsdp.PlantInputs", INPUT_CHANNEL)):
+        for topic, title, fields, _rows in streams:
             schema_id = writer.register_schema(name=title, encoding="jsonschema", data=_schema(title, fields))
-            channels[topic] = writer.register_channel(topic=topic, message_encoding="json",
-                                                      schema_id=schema_id,
+            channels[topic] = writer.register_channel(topic=topic, message_encoding="json", schema_id=schema_id,
                                                       metadata={"scenario": scenario_name})
         for k in range(len(log)):
             t_s = float(log["t_s"][k])
             stamp = int(round(t_s * 1e9))
-            plant_msg = {name: float(log[src][k]) for name, src in PLANT_CHANNEL.items()}
-            input_msg = {name: (t_s if src is None else float(inputs[src][k])) for name, src in INPUT_CHANNEL.items()}
-            for topic, msg in (("/svsdp/plant", plant_msg), ("/svsdp/inputs", input_msg)):
+            for topic, _title, fields, rows in streams:
+                msg = {name: (t_s if src is None else rows[src][k].item()) for name, src in fields.items()}
                 writer.add_message(channel_id=channels[topic], log_time=stamp, publish_time=stamp,
                                    data=json.dumps(msg).encode())
         writer.finish()

@@ -63,9 +63,9 @@ class Scenario:
         return table(t_s) if table else np.zeros_like(np.asarray(t_s, dtype=float))
 
 
-def load(path: str | pathlib.Path) -> Scenario:
+def load(path: str | pathlib.Path, overrides: dict | None = None) -> Scenario:
     path = pathlib.Path(path)
-    doc = config.load_yaml(path)
+    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
     for key in doc:
         if key not in TOP_KEYS:
             raise config.ConfigError(path, key, f"unknown key; allowed {sorted(TOP_KEYS)}")

@@ -37,7 +37,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
         return rc;
     }
     rest_at(p, s, x0);
-    const svsdp_real margin = p->valve_a_capacity_margin;
+    const svsdp_real margin = p->valve_capacity_margin;
     if (!svsdp_finite(margin) || !(margin > SVSDP_R(0.0)) || margin > SVSDP_R(1.0) ||
         !svsdp_finite(p->safe_valve_a_cmd) || p->safe_valve_a_cmd < SVSDP_R(0.0) || p->safe_valve_a_cmd > SVSDP_R(1.0) ||
         !svsdp_finite(p->safe_valve_b_cmd) || p->safe_valve_b_cmd < SVSDP_R(0.0) || p->safe_valve_b_cmd > SVSDP_R(1.0) ||
@@ -96,6 +96,18 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
         break;
     }
     return SVSDP_REFUSAL_NONE;
+}
+
+void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
+                                svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
+                                svsdp_real *qh_max_m3ps) {
+    const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
+    const svsdp_real ah = g->alpha + g->h;
+    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pA_Pa);
+    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pB_Pa);
+    /* QAV = alpha/(alpha+H)^2 (qh_max - QH) <= cap_a and QBV = H QAV <= cap_b */
+    *qh_min_m3ps = qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
+    *qh_max_m3ps = qh_max;
 }
 
 static void safe_outputs(const svsdp_controller_params_t *p, svsdp_controller_outputs_t *out) {
@@ -166,11 +178,8 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         out->kad_m3psPa = mout.kad_m3psPa;
 
         /* level: QH within the feasibility bound and the valve capacity */
-        const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, &s->scm, &g, mout.ql_m3ps);
-        const svsdp_real ah = g.alpha + g.h;
-        const svsdp_real cap_a = p->valve_a_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), in->pA_Pa);
-        const svsdp_real cap_b = p->valve_a_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), in->pB_Pa);
-        const svsdp_real qh_min = qh_max - ah * ah / g.alpha * svsdp_fmin(cap_a, cap_b / g.h);
+        svsdp_real qh_min, qh_max;
+        svsdp_controller_qh_bounds(p, &s->scm, &g, mout.ql_m3ps, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
         svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s};
         svsdp_level_outputs_t lout;
         svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);

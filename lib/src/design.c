@@ -32,7 +32,7 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
         m->moving_mass_kg, m->bulk_modulus_oil_Pa, m->air_fraction, m->polytropic_index,
         m->atmospheric_pressure_Pa, m->valve_flow_coefficient, m->valve_natural_frequency_radps,
         m->valve_damping, m->drive_natural_frequency_radps, m->drive_damping, m->drive_speed_limit_radps,
-        t->pset_Pa, t->motion_damping, t->motion_crossover_ratio, t->motion_corner_ratio, t->motion_highpass_ratio,
+        t->pset_Pa, t->motion_damping, t->motion_crossover_ratio, t->motion_corner_ratio,
         t->level_crossover_ratio, t->level_corner_ratio, t->level_filter_ratio, t->level_filter_damping,
         t->friction_velocity_mps, t->valve_dp_min_Pa, t->valve_capacity_margin, t->v_max_mps, t->a_max_mps2,
         t->j_max_mps3, t->following_error_max_m, t->pressure_max_Pa, t->pressure_rate_max_Paps,
@@ -105,7 +105,6 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     mo->position_pi.ti_s = t->motion_corner_ratio / kp;
     mo->position_pi.out_max = ql_max / ap;
     mo->position_pi.out_min = -ql_max / ap;
-    mo->pressure_lowpass.tau_s = SVSDP_R(1.0) / (t->motion_highpass_ratio * w_min);
 
     /* level */
     const svsdp_real wv = m->valve_natural_frequency_radps;
@@ -150,7 +149,7 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     su->target_min_m = tr->x_min_m;
     su->target_max_m = tr->x_max_m;
 
-    p->valve_a_capacity_margin = t->valve_capacity_margin;
+    p->valve_capacity_margin = t->valve_capacity_margin;
     p->safe_valve_a_cmd = t->safe_valve_a_cmd;
     p->safe_valve_b_cmd = t->safe_valve_b_cmd;
     p->pressurize_dither_m = t->pressurize_dither_m;

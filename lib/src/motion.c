@@ -19,8 +19,7 @@ int svsdp_motion_init(const svsdp_motion_params_t *p, svsdp_motion_state_t *stat
         return SVSDP_E_PARAM;
     }
     state->ql_m3ps = SVSDP_R(0.0);
-    const int rc = svsdp_pi_init(&p->position_pi, &state->pi, SVSDP_R(0.0));
-    return rc != SVSDP_OK ? rc : svsdp_lowpass1_init(&p->pressure_lowpass, &state->pressure_lowpass, SVSDP_R(0.0));
+    return svsdp_pi_init(&p->position_pi, &state->pi, SVSDP_R(0.0));
 }
 
 void svsdp_motion_schedule(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
@@ -72,14 +71,8 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     svsdp_pi_outputs_t pout;
     svsdp_pi_step(&p->position_pi, &state->pi, &pin, &pout);
 
-    /* damping on the dynamic part of the load-pressure error only */
-    const svsdp_lowpass1_inputs_t lin = {g->pL_Pa - pL_ff, in->dt_s};
-    svsdp_lowpass1_outputs_t lout;
-    svsdp_lowpass1_step(&p->pressure_lowpass, &state->pressure_lowpass, &lin, &lout);
-    const svsdp_real p_dynamic = lin.u - lout.y;
-
     const svsdp_real v_ff = in->v_ref_mps + p->drive_lag_s * in->a_ref_mps2;
-    const svsdp_real ql = ap * (v_ff + pout.out) - kad * p_dynamic + cap * force_rate / ap;
+    const svsdp_real ql = ap * (v_ff + pout.out) - kad * (g->pL_Pa - pL_ff) + cap * force_rate / ap;
 
     out->flags |= pout.flags & SVSDP_FLAG_SATURATED;
     out->ql_m3ps = svsdp_saturate(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);

@@ -32,7 +32,7 @@ typedef struct {
     svsdp_valve_params_t valve;          /* both proportional valves */
     svsdp_trajectory_params_t trajectory;
     svsdp_supervisor_params_t supervisor;
-    svsdp_real valve_a_capacity_margin;  /* fraction of the full-open flow QH may ask for, (0, 1] */
+    svsdp_real valve_capacity_margin;  /* fraction of the full-open flow QH may ask for, (0, 1] */
     svsdp_real safe_valve_a_cmd;         /* valve commands in DISABLED and FAULT, [0, 1] */
     svsdp_real safe_valve_b_cmd;
     svsdp_real pressurize_dither_m;      /* amplitude of the pressurizing motion, >= 0 */
@@ -80,6 +80,14 @@ typedef struct {
  * SVSDP_OK, SVSDP_E_NULL or SVSDP_E_PARAM. */
 int svsdp_controller_init(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
                           svsdp_real x0_m);
+
+/* The bounds of the level flow QH for load flow ql_m3ps at geometry g and
+ * chamber pressures pA_Pa, pB_Pa: qh_max is the feasibility bound (eq. 21,
+ * valve flows >= 0), qh_min keeps both valve flows within
+ * valve_capacity_margin of their full-open flow. Updates the SCM. */
+void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_scm_state_t *scm,
+                                const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa,
+                                svsdp_real *qh_min_m3ps, svsdp_real *qh_max_m3ps);
 
 /* One control cycle. Never fails; see the outputs' state, faults, refusal. */
 void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,

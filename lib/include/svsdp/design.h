@@ -42,7 +42,6 @@ typedef struct {
     svsdp_real motion_damping;            /* zeta of the load-pressure loop */
     svsdp_real motion_crossover_ratio;    /* position loop crossover / omega_h,min */
     svsdp_real motion_corner_ratio;       /* crossover / PI corner */
-    svsdp_real motion_highpass_ratio;     /* load-pressure high-pass corner / omega_h,min */
     svsdp_real level_crossover_ratio;     /* level crossover / valve bandwidth */
     svsdp_real level_corner_ratio;        /* crossover / PI corner */
     svsdp_real level_filter_ratio;        /* filter wn / valve bandwidth */

@@ -3,15 +3,8 @@
  * load-pressure feed-forward (docs/control.md).
  *
  *   QL = Ap (v_ref + tau a_ref + PI(x_ref - x))             velocity feed-forward + position PI
- *        - Kad(x) HP(pL - pL_ff) + C_L(x) d(pL_ff)/dt        damping, load feed-forward
+ *        - Kad(x) (pL - pL_ff) + C_L(x) d(pL_ff)/dt          damping, load feed-forward
  *   pL_ff = (m a_ref + Bv v_ref + F_C tanh(v_ref / v_eps)) / Ap
- *
- * HP is a first-order high-pass (corner well below omega_h): the damping
- * acts on the dynamic load pressure only. Without it Kad pL is a leak: a
- * static load or stiction holds pL away from pL_ff and the position
- * integrator has to cancel Kad pL, and at standstill, where friction
- * behaves like a stiff damper, the position loop's gain drops by the ratio
- * Ap^2 / (Kad b_friction), about a hundredfold here (docs/control.md).
  *
  * Kad(x) gives the load-pressure loop the damping ratio zeta at the measured
  * position (scheduled, since the hydraulic stiffness triples from mid stroke
@@ -25,7 +18,6 @@
 #define SVSDP_MOTION_H
 
 #include "svsdp/decoupler.h"
-#include "svsdp/filter.h"
 #include "svsdp/pi.h"
 #include "svsdp/types.h"
 
@@ -39,12 +31,10 @@ typedef struct {
     svsdp_real drive_lag_s;          /* tau, >= 0 */
     svsdp_real ql_max_m3ps;          /* |QL| limit (the speed limit as flow), > 0 */
     svsdp_pi_params_t position_pi;   /* kp in 1/s, ti_s, limits in m/s */
-    svsdp_lowpass1_params_t pressure_lowpass; /* HP = 1 - this; tau = 1/corner */
 } svsdp_motion_params_t;
 
 typedef struct {
     svsdp_pi_state_t pi;
-    svsdp_lowpass1_state_t pressure_lowpass;
     svsdp_real ql_m3ps;              /* last output, held on invalid input */
 } svsdp_motion_state_t;
 

@@ -1,0 +1,49 @@
+"""Run a scenario of any mode with its configuration: the one entry point of
+the CLI, the tests and the tools."""
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+
+from . import controller as controller_mod
+from . import paths, scenario as scenario_mod
+from .plant import Plant, load_params
+
+
+@dataclasses.dataclass
+class Run:
+    scenario: scenario_mod.Scenario
+    result: dict
+    summary: dict
+    plant_params: dict
+    controller_values: dict | None
+
+
+def run_scenario(name_or_path: str, overrides: dict | None = None, plant_yaml=None, controller_yaml=None,
+                 real: str = "double") -> Run:
+    """Load and simulate a scenario; overrides as config.parse_overrides gives
+    them ({"plant": {...}, "controller": {...}, "scenario": {...}})."""
+    from .closed_loop import level_summary, run_closed_loop, run_level_only, summary as closed_summary
+    from .simulate import run_open_loop, summary as open_summary
+
+    overrides = overrides or {}
+    unknown = set(overrides) - {"plant", "controller", "scenario"}
+    if unknown:
+        from .config import ConfigError
+        raise ConfigError("--set", sorted(unknown)[0], "the document must be plant, controller or scenario")
+    sc = scenario_mod.load(paths.scenario_path(name_or_path), overrides.get("scenario"))
+    plant_params = load_params(pathlib.Path(plant_yaml or paths.config_dir() / "plant.yaml"), overrides.get("plant"))
+    plant = Plant(plant_params)
+    if sc.mode == "open-loop":
+        result = run_open_loop(sc, plant)
+        return Run(sc, result, open_summary(sc, result), plant_params, None)
+    values = controller_mod.load_config(pathlib.Path(controller_yaml or paths.config_dir() / "controller.yaml"),
+                                        overrides.get("controller"))
+    ctrl = controller_mod.Controller(plant_params, values, real=real)
+    if sc.mode == "level-only":
+        result = run_level_only(sc, plant, ctrl)
+        return Run(sc, result, level_summary(sc, result, values["design.pset"]), plant_params, values)
+    result = run_closed_loop(sc, plant, ctrl)
+    info = closed_summary(sc, result)
+    info["design"] = ctrl.report
+    return Run(sc, result, info, plant_params, values)
