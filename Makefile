@@ -126,8 +126,13 @@ run: all
 	$(VENV)/bin/svsdp simulate fig9-tracking --summary $(BUILD)/run/fig9-summary.json \
 	  --plot $(BUILD)/run/fig9.png --mcap $(BUILD)/run/fig9.mcap
 
-bench: all
+$(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsdp_double.a
+	@mkdir -p $(dir $@)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -Ilib/include $< $(BUILD)/lib/libsvsdp_double.a -lm -o $@
+
+bench: all $(BUILD)/bench/controller_replay lib-arm
 	$(PY) bench/bench_plant.py
+	$(PY) bench/bench_controller.py
 
 clean:
 	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__

@@ -57,7 +57,7 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller) ->
     ctrl_log = np.zeros(n, dtype=ctrl_dtype)
     load = scenario.input_at("load_force", (np.arange(n) + 0.5) * period)
     sequencer = Sequencer(scenario.sequence)
-    refusals = []
+    refusals, requests = [], []
     state = 0
     start = time.perf_counter()
     for k in range(n):
@@ -66,6 +66,8 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller) ->
         request = sequencer.next_request(t_s, state)
         name, target = request if request else ("none", math.nan)
         out = controller.step(meas.x_m, meas.pA_Pa, meas.pB_Pa, meas.wm_radps, period, name, target)
+        if request:
+            requests.append({"t_s": t_s, "request": name, "target_m": target})
         if request and out.refusal != 0:
             refusals.append({"t_s": t_s, "request": name, "refusal": int(out.refusal)})
         state = out.state
@@ -76,7 +78,7 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller) ->
     wall = time.perf_counter() - start
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(plant.state.cavitation_events), "refusals": refusals,
-            "sequence_done": sequencer.index >= len(sequencer.steps)}
+            "requests": requests, "sequence_done": sequencer.index >= len(sequencer.steps)}
 
 
 MOVING_STATES = (STATES.index("TRACKING"), STATES.index("HOLD"))

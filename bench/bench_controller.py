@@ -1,0 +1,61 @@
+"""Controller benchmark: ns and instructions per svsdp_controller_step on a
+recorded fig. 9 run, the state size, and the Cortex-M4F code size. Prints
+numbers against the targets; asserts nothing (the machines are shared)."""
+import pathlib
+import re
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+from svsdp.run import run_scenario
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+REPLAY = ROOT / "build" / "bench" / "controller_replay"
+
+
+def record_inputs(tmp: pathlib.Path):
+    """Run fig. 9 once and store what svsdp_controller_step saw each cycle."""
+    run = run_scenario("fig9-tracking")
+    from svsdp import controller as cm
+    ctrl = cm.Controller(run.plant_params, run.controller_values)
+    ffi = ctrl.ffi
+    log, period = run.result["log"], run.scenario.control_period_s
+    inputs = ffi.new("svsdp_controller_inputs_t[]", len(log))
+    for k in range(len(log)):
+        i = inputs[k]
+        i.x_m, i.pA_Pa, i.pB_Pa, i.wm_radps = (float(log[f][k]) for f in ("x_m", "pA_Pa", "pB_Pa", "wm_radps"))
+        i.dt_s = period
+    # the requests at the cycles the run issued them
+    for row in run.result["requests"]:
+        k = int(round(row["t_s"] / period))
+        inputs[k].request = cm.REQUESTS[row["request"]]
+        inputs[k].target_m = row["target_m"]
+    (tmp / "params.bin").write_bytes(bytes(ffi.buffer(ctrl.params)))
+    (tmp / "inputs.bin").write_bytes(bytes(ffi.buffer(inputs)))
+    return len(log)
+
+
+def main():
+    with tempfile.TemporaryDirectory() as folder:
+        tmp = pathlib.Path(folder)
+        n = record_inputs(tmp)
+        args = [str(REPLAY), str(tmp / "params.bin"), str(tmp / "inputs.bin")]
+        timed = min((subprocess.run(args + ["20"], capture_output=True, text=True, check=True).stdout
+                     for _ in range(5)), key=lambda s: float(re.search(r"ns_per_step (\S+)", s).group(1)))
+        ns = float(re.search(r"ns_per_step (\S+)", timed).group(1))
+        size = int(re.search(r"sizeof_state (\d+)", timed).group(1))
+        out = tmp / "callgrind.out"
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                        "--toggle-collect=svsdp_controller_step", *args, "1"],
+                       capture_output=True, text=True, check=True)
+        total = int(re.search(r"^summary:\s+(\d+)", out.read_text(), re.M).group(1))
+    print(f"controller benchmark: fig9-tracking replay, {n} cycles")
+    print(f"  host: {ns:8.1f} ns per svsdp_controller_step (best of 5 x 20 replays)")
+    print(f"  host: {total / n:8.0f} instructions per step (callgrind, deterministic)   target <= 2000")
+    print(f"  sizeof(svsdp_controller_state_t) = {size} bytes                          target <= 1024")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

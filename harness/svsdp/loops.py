@@ -1,0 +1,148 @@
+"""Open-loop transfer functions and stability margins of the motion and the
+level loop (paper eq. 23 and table II), with the controller's own gains.
+
+The loop is
+
+    [QL, QH] -> W1 -> plant (drive, valves, hydraulics, mechanics) -> [x, pA, pB]
+             -> W2 -> [x, pL, pH] -> controllers -> delay -> [QL, QH]
+
+linearised about rest at (x, p0) with the references held (x_ref, pH_ref,
+pL_ff constant), so the controllers act on -x, -pL, -pH:
+
+    motion:  QL = -(Ap Kp (1 + 1/(Ti s)) x + Kad(x) HP(s) pL)
+             HP(s) = tau s/(tau s + 1) if the library's motion block has the
+             high-pass (params.motion.pressure_lowpass), else HP = 1
+    level:   QH = -(wc C_H(x) (1 + 1/(ti s)) LP2(s) pH),  C_H = VA (alpha + H)/beta_design
+
+with Kad(x) from the C library's `svsdp_motion_schedule` and the gains of
+`svsdp_design` (at pset = 30 bar, whatever p0 is: only the plant's beta moves
+with p0). The pH reference is taken as an external input: the reference
+generator's dependence on pL is a feed-forward branch that switches with the
+sign of the load, and the decoupling makes pL independent of QH anyway.
+
+A loop is broken at its controller's output (QL for the motion loop, QH for
+the level loop) with the other loop closed; L(s) is minus the transfer from
+the injected flow to the flow the controller returns (negative-feedback
+convention of `control.stability_margins`). The sampled controller (1 ms,
+zero-order hold, output at the measurement instant) is approximated by a
+delay `delay_s` in both controller outputs, as a Pade approximant.
+"""
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from . import linear
+from .plant import Plant
+
+DEFAULT_DELAY_S = 1.0e-3
+PADE_ORDER = 2
+
+
+def schedule(ctrl, geo: linear.Geometry) -> dict:
+    """Kad and C_L from the C library, C_H as in svsdp_level_step."""
+    g = ctrl.ffi.new("svsdp_w2_t *")
+    ctrl.lib.svsdp_decoupler_w2(ctrl.ffi.addressof(ctrl.params, "decoupler"), geo.x_m, 0.0, 0.0, g)
+    kad, cap = ctrl.ffi.new("svsdp_real *"), ctrl.ffi.new("svsdp_real *")
+    ctrl.lib.svsdp_motion_schedule(ctrl.ffi.addressof(ctrl.params, "motion"),
+                                   ctrl.ffi.addressof(ctrl.params, "decoupler"), g, kad, cap)
+    c_h = g.volume_a_m3 * (g.alpha + g.h) / ctrl.params.level.bulk_modulus_Pa
+    return {"kad_m3psPa": kad[0], "capacitance_l_m3pPa": cap[0], "capacitance_h_m3pPa": c_h}
+
+
+def pressure_highpass_tau_s(ctrl) -> float | None:
+    """tau of the high-pass on pL if this build of the library has one."""
+    fields = [name for name, _ in ctrl.ffi.typeof("svsdp_motion_params_t").fields]
+    return ctrl.params.motion.pressure_lowpass.tau_s if "pressure_lowpass" in fields else None
+
+
+def motion_controller(ctrl, geo: linear.Geometry) -> control.StateSpace:
+    """[x, pL] -> QL (sign included: QL = -K [x, pL])."""
+    mo = ctrl.params.motion
+    s = control.tf("s")
+    ap = ctrl.params.decoupler.area_a_m2
+    kp, ti = mo.position_pi.kp, mo.position_pi.ti_s
+    k_x = control.ss(-ap * kp * (1 + 1 / (ti * s)))
+    k_p = -schedule(ctrl, geo)["kad_m3psPa"] * control.ss([], [], [], [[1.0]])
+    tau = pressure_highpass_tau_s(ctrl)
+    if tau is not None:
+        k_p = control.ss(k_p * tau * s / (tau * s + 1))
+    return control.ss(control.ss([], [], [], [[1.0, 1.0]]) * control.append(k_x, k_p),
+                      inputs=["x_m", "pL"], outputs=["QL_c"], name="motion")
+
+
+def level_controller(ctrl, geo: linear.Geometry) -> control.StateSpace:
+    """pH -> QH (sign included)."""
+    le = ctrl.params.level
+    s = control.tf("s")
+    wn, zeta = le.filter.wn_radps, le.filter.zeta
+    lp2 = wn ** 2 / (s ** 2 + 2 * zeta * wn * s + wn ** 2)
+    gain = le.crossover_radps * schedule(ctrl, geo)["capacitance_h_m3pPa"] * le.pi.kp
+    return control.ss(-gain * (1 + 1 / (le.pi.ti_s * s)) * lp2, inputs=["pH"], outputs=["QH_c"], name="level")
+
+
+def _delay(name_in: str, name_out: str, delay_s: float) -> control.StateSpace:
+    if delay_s > 0:
+        num, den = control.pade(delay_s, PADE_ORDER)
+        return control.ss(control.tf(num, den), inputs=[name_in], outputs=[name_out], name=f"delay_{name_in}")
+    return control.ss([], [], [], [[1.0]], inputs=[name_in], outputs=[name_out], name=f"delay_{name_in}")
+
+
+def open_loop(plant: Plant, ctrl, x_m: float, p0_Pa: float, loop: str, delay_s: float = DEFAULT_DELAY_S,
+              direction: int = 1, other_closed: bool = True) -> control.StateSpace:
+    """L(s) of the motion or level loop, broken at its controller output."""
+    if loop not in ("motion", "level"):
+        raise ValueError(f"loop must be 'motion' or 'level', got {loop!r}")
+    geo = linear.geometry(ctrl, x_m)
+    w1 = control.ss([], [], [], linear.w1_matrix(ctrl, geo, direction), inputs=["QL", "QH"],
+                    outputs=linear.PLANT_INPUTS, name="W1")
+    w2 = control.ss([], [], [], linear.w2_matrix(geo), inputs=linear.PLANT_OUTPUTS, outputs=["x_m", "pL", "pH"],
+                    name="W2")
+    cut, other = ("QL", "QH") if loop == "motion" else ("QH", "QL")
+    # the broken loop returns into "<cut>_ret"; the other one closes onto its input name
+    blocks = [linear.plant_ss(plant, x_m, p0_Pa, direction), w1, w2, motion_controller(ctrl, geo),
+              level_controller(ctrl, geo), _delay(f"{cut}_c", f"{cut}_ret", delay_s),
+              _delay(f"{other}_c", other if other_closed else f"{other}_ret", delay_s)]
+    inputs = [cut] if other_closed else [cut, other]
+    sys = control.interconnect(blocks, inplist=inputs, outlist=[f"{cut}_ret"], check_unused=False)
+    return -(sys[0, 0] if not other_closed else sys)
+
+
+def to_tf(sys: control.StateSpace) -> control.TransferFunction:
+    """Minimal SISO transfer function of L(s)."""
+    return control.minreal(control.ss2tf(control.minreal(sys, verbose=False)), verbose=False)
+
+
+def margins(loop_tf: control.TransferFunction) -> dict:
+    """Gain and phase margins by control.stability_margins."""
+    gm, pm, sm, _w180, wc, _wms = control.stability_margins(loop_tf)
+    return {"pm_deg": float(pm), "gm_dB": float(20 * math.log10(gm)) if gm > 0 else -math.inf,
+            "wc_radps": float(wc), "sm": float(sm)}
+
+
+def closed_loop_stable(loop: control.StateSpace) -> bool:
+    """Poles of 1/(1 + L) all in the open left half plane."""
+    cl = control.feedback(control.ss(loop), 1)
+    return bool(np.all(np.real(cl.poles()) < 0))
+
+
+def loop_report(plant: Plant, ctrl, x_m: float, p0_Pa: float, loop: str, delay_s: float = DEFAULT_DELAY_S,
+                direction: int = 1) -> dict:
+    """One row of the margins table (num/den in descending powers of s)."""
+    sys = open_loop(plant, ctrl, x_m, p0_Pa, loop, delay_s, direction)
+    tf = to_tf(sys)
+    return {"loop": loop, "x_m": float(x_m), "p0_Pa": float(p0_Pa),
+            "num": [float(c) for c in np.atleast_1d(tf.num[0][0])],
+            "den": [float(c) for c in np.atleast_1d(tf.den[0][0])],
+            **margins(tf), "closed_loop_stable": closed_loop_stable(sys)}
+
+
+def margin_table(plant: Plant, ctrl, positions_m, pressures_Pa, delay_s: float = DEFAULT_DELAY_S,
+                 direction: int = 1) -> dict:
+    """Both loops at every (position, pressure)."""
+    rows = [loop_report(plant, ctrl, float(x), float(p), loop, delay_s, direction)
+            for p in pressures_Pa for loop in ("motion", "level") for x in positions_m]
+    return {"delay_s": delay_s, "pade_order": PADE_ORDER, "direction": direction, "level_loop_closed": True,
+            "loops": rows}
