@@ -87,7 +87,7 @@ def pole_sweep(plant: Plant, p0_Pa: float, n: int = 50, direction: int = 1, end_
         lin = plant.linearize(float(x), p0_Pa, direction)
         eig = np.linalg.eigvals(lin["A"])
         eig = eig[np.argsort(np.abs(eig))]
-        rows.append({"x_m": float(x), "hydraulic_natural_frequency_Hz": hydraulic_natural_frequency_Hz(lin["A"]),
+        rows.append({"x_m": round(float(x), 9), "hydraulic_natural_frequency_Hz": hydraulic_natural_frequency_Hz(lin["A"]),
                      "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in eig]})
     slowest = min(rows, key=lambda r: r["hydraulic_natural_frequency_Hz"])
     return {"p0_Pa": p0_Pa, "direction": direction, "positions": rows, "slowest_x_m": slowest["x_m"],

@@ -23,9 +23,12 @@ sign of the load, and the decoupling makes pL independent of QH anyway.
 A loop is broken at its controller's output (QL for the motion loop, QH for
 the level loop) with the other loop closed; L(s) is minus the transfer from
 the injected flow to the flow the controller returns (negative-feedback
-convention of `control.stability_margins`). The sampled controller (1 ms,
-zero-order hold, output at the measurement instant) is approximated by a
-delay `delay_s` in both controller outputs, as a Pade approximant.
+convention of `control.stability_margins`). The sampled controller (1 ms
+period, output held over the period) is approximated by a delay `delay_s` in
+both controller outputs as a 2nd-order Pade approximant; the default 1 ms is
+the hold's T/2 plus T/2 for I/O latency (the harness itself applies the
+output at the measurement instant, 0.5 ms would model it alone). Filter
+discretisation (Tustin, ZOH, forward-Euler integrals) is not modelled.
 """
 from __future__ import annotations
 
@@ -111,15 +114,17 @@ def open_loop(plant: Plant, ctrl, x_m: float, p0_Pa: float, loop: str, delay_s: 
 
 
 def to_tf(sys: control.StateSpace) -> control.TransferFunction:
-    """Minimal SISO transfer function of L(s)."""
-    return control.minreal(control.ss2tf(control.minreal(sys, verbose=False)), verbose=False)
+    """SISO transfer function of L(s), exactly cancelling pole/zero pairs
+    removed (the modes W1 cannot reach, e.g. valve B's apart from H QAV)."""
+    return control.minreal(control.ss2tf(sys), verbose=False)
 
 
 def margins(loop_tf: control.TransferFunction) -> dict:
     """Gain and phase margins by control.stability_margins."""
-    gm, pm, sm, _w180, wc, _wms = control.stability_margins(loop_tf)
+    with np.errstate(over="ignore", invalid="ignore"):  # its high-order polynomials overflow far out
+        gm, pm, sm, w180, wc, _wms = control.stability_margins(loop_tf)
     return {"pm_deg": float(pm), "gm_dB": float(20 * math.log10(gm)) if gm > 0 else -math.inf,
-            "wc_radps": float(wc), "sm": float(sm)}
+            "wc_radps": float(wc), "w180_radps": float(w180), "stability_margin": float(sm)}
 
 
 def closed_loop_stable(loop: control.StateSpace) -> bool:
@@ -142,7 +147,7 @@ def loop_report(plant: Plant, ctrl, x_m: float, p0_Pa: float, loop: str, delay_s
 def margin_table(plant: Plant, ctrl, positions_m, pressures_Pa, delay_s: float = DEFAULT_DELAY_S,
                  direction: int = 1) -> dict:
     """Both loops at every (position, pressure)."""
-    rows = [loop_report(plant, ctrl, float(x), float(p), loop, delay_s, direction)
+    rows = [loop_report(plant, ctrl, round(float(x), 9), float(p), loop, delay_s, direction)
             for p in pressures_Pa for loop in ("motion", "level") for x in positions_m]
-    return {"delay_s": delay_s, "pade_order": PADE_ORDER, "direction": direction, "level_loop_closed": True,
+    return {"delay_s": delay_s, "pade_order": PADE_ORDER, "direction": direction, "other_loop_closed": True,
             "loops": rows}
