@@ -6,7 +6,8 @@ BUILD := build
 VENV := .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv libcmocka-dev \
-	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind
+	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind \
+	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng
 
 # The C99 control library: strict warnings, a double and a float build.
 CC ?= gcc
@@ -33,7 +34,7 @@ PLANT_OBJ := $(patsubst harness/plant/src/%.cpp,$(BUILD)/obj/plant/%.o,$(PLANT_S
 PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
 PLANT_EXT_STAMP := $(BUILD)/.plant-cffi
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm test run bench clean
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime test run bench clean
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
@@ -116,6 +117,39 @@ lib-arm: deps-apt
 	done
 	arm-none-eabi-ar rcs $(BUILD)/arm/libsvsdp_m4f.a $(BUILD)/arm/*.o
 	arm-none-eabi-size -t $(BUILD)/arm/libsvsdp_m4f.a
+
+# The cyclic runtime (C11, POSIX): its own sources, the code generated from
+# the DBC (cantools) and the IDL (idlc), the library, the plant (sim I/O).
+RUNTIME_SRC := $(wildcard runtime/src/*.c)
+RUNTIME_HDR := $(wildcard runtime/src/*.h)
+RUNTIME_OBJ := $(patsubst runtime/src/%.c,$(BUILD)/obj/runtime/%.o,$(RUNTIME_SRC))
+GEN := $(BUILD)/gen
+GEN_SRC := $(GEN)/svsdp_dbc.c $(GEN)/svsdp.c
+GEN_OBJ := $(GEN)/svsdp_dbc.o $(GEN)/svsdp.o
+RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
+RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
+	-Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
+
+$(GEN)/svsdp_dbc.c $(GEN)/svsdp_dbc.h: configs/svsdp.dbc $(VENV)/.stamp
+	@mkdir -p $(GEN)
+	$(VENV)/bin/cantools generate_c_source --database-name svsdp_dbc -o $(GEN) configs/svsdp.dbc
+
+$(GEN)/svsdp.c $(GEN)/svsdp.h: configs/svsdp.idl
+	@mkdir -p $(GEN)
+	cd $(GEN) && idlc -l c $(abspath configs/svsdp.idl) 2>/dev/null
+
+$(GEN)/%.o: $(GEN)/%.c $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
+	$(CC) -std=c11 -O2 -fPIC -I$(GEN) -c $< -o $@
+
+$(BUILD)/obj/runtime/%.o: runtime/src/%.c $(RUNTIME_HDR) $(LIB_HDR) $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -c $< -o $@
+
+$(RUNTIME_BIN): $(RUNTIME_OBJ) $(GEN_OBJ) $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) $^ -lddsc -lcyaml -lpthread -lm -o $@
+
+runtime: deps $(RUNTIME_BIN)
 
 test: all lib-test
 	$(VENV)/bin/pytest

@@ -1,0 +1,81 @@
+/*
+ * rt_config.h - the runtime's configuration (configs/runtime.yaml and the
+ * plant and controller YAMLs it names), loaded once at start-up with
+ * libcyaml against a schema. Everything the cycle needs is plain data here.
+ */
+#ifndef SVSDP_RT_CONFIG_H
+#define SVSDP_RT_CONFIG_H
+
+#include <stddef.h>
+
+#include "svsdp/design.h"
+#include "svsdp_plant.h"
+
+#define RT_PROGRAM_MAX 64
+#define RT_PATH_MAX 512
+
+typedef enum { RT_OVERRUN_SKIP = 0, RT_OVERRUN_FAULT = 1 } rt_overrun_policy_t;
+
+/* One step of the built-in program (what `make run` executes). */
+typedef enum {
+    RT_STEP_REQUEST = 0,     /* issue request (svsdp_request_t) with target_m */
+    RT_STEP_WAIT = 1,        /* wait seconds */
+    RT_STEP_WAIT_STATE = 2   /* wait until the controller state is `state` */
+} rt_step_kind_t;
+
+typedef struct {
+    rt_step_kind_t kind;
+    int request;             /* svsdp_request_t, for RT_STEP_REQUEST */
+    double target_m;         /* for a move */
+    double seconds;          /* for RT_STEP_WAIT */
+    int state;               /* svsdp_state_t, for RT_STEP_WAIT_STATE */
+} rt_program_step_t;
+
+typedef struct {
+    char source_path[RT_PATH_MAX];       /* the runtime YAML itself */
+
+    /* cycle */
+    double period_s;                     /* > 0, default 1e-3 */
+    rt_overrun_policy_t overrun_policy;
+    int overrun_fault_count;             /* consecutive overruns that fault (policy fault) */
+    double duration_s;                   /* 0 = until stopped */
+    double stop_ramp_s;                  /* controlled stop: speed reference ramp time */
+    double progress_period_s;            /* progress line period, 0 = none */
+
+    /* real time */
+    int sched_priority;                  /* SCHED_FIFO priority, 0 = do not ask */
+    int lock_memory;                     /* mlockall */
+    int cpu;                             /* CPU affinity, -1 = any */
+    int realtime_required;               /* exit 2 when refused */
+
+    /* I/O */
+    char io[RT_PATH_MAX];                /* default driver: "sim", "slcan:DEV", "socketcan:IF" */
+    int input_timeout_periods;           /* stale after this many periods without a frame */
+    int can_bitrate_bps;                 /* SLCAN bitrate */
+    char dbc_path[RT_PATH_MAX];          /* resolved against the config's folder */
+
+    /* simulation (the sim driver) */
+    svsdp_plant_params_t plant;          /* from the plant YAML */
+    double sim_x0_m, sim_pA0_Pa, sim_pB0_Pa, sim_load_force_N;
+
+    /* controller */
+    svsdp_design_model_t model;          /* from the plant YAML */
+    svsdp_design_targets_t targets;      /* from the controller YAML */
+
+    /* DDS */
+    int dds_enabled;
+    int dds_domain_id;
+    int telemetry_decimation;            /* publish every Nth cycle */
+    char dds_config_path[RT_PATH_MAX];   /* Cyclone XML; sets CYCLONEDDS_URI when not empty */
+
+    /* the built-in program */
+    rt_program_step_t program[RT_PROGRAM_MAX];
+    int program_length;
+} rt_config_t;
+
+/* Load path (NULL: configs/runtime.yaml next to the executable's source tree,
+ * see rt_config_default_path). 0 on success; -1 with a message in err that
+ * names the file, the key, the value and what was expected. */
+int rt_config_load(const char *path, rt_config_t *cfg, char *err, size_t err_size);
+
+#endif

@@ -1,0 +1,78 @@
+/*
+ * rt_io.h - the I/O driver interface of the cyclic runtime (CANopenNode /
+ * ros2_control style: the controller never knows which driver is below).
+ *
+ * A driver is a table of four functions and an opaque context. read_inputs
+ * and write_outputs run inside the cycle: they must not block and must not
+ * allocate. Faults are reported through the input flags and the counters,
+ * never by stopping the cycle.
+ */
+#ifndef SVSDP_RT_IO_H
+#define SVSDP_RT_IO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "rt_config.h"
+
+/* Bits of rt_inputs_t.stale: which input has not been refreshed within the
+ * configured timeout (config io.input_timeout_periods). */
+enum {
+    RT_STALE_DRIVE = 1,      /* drive feedback (speed, torque, status) */
+    RT_STALE_PRESSURES = 2,  /* chamber pressures */
+    RT_STALE_POSITION = 4    /* cylinder position */
+};
+
+/* What a driver delivers each cycle. Measurements keep their last good
+ * value when no new one arrived; `stale` says which are too old. */
+typedef struct {
+    double x_m;              /* cylinder position */
+    double pA_Pa, pB_Pa;     /* chamber pressures, gauge */
+    double wm_radps;         /* motor speed */
+    double torque_Nm;        /* motor torque (drive feedback) */
+    unsigned drive_status;   /* drive's own status bits */
+    unsigned stale;          /* RT_STALE_* */
+} rt_inputs_t;
+
+/* What the cycle commands. */
+typedef struct {
+    int enable;              /* drive power stage enabled */
+    double wm_ref_radps;     /* speed reference */
+    double valve_a_cmd;      /* [0, 1] */
+    double valve_b_cmd;      /* [0, 1] */
+    int state;               /* svsdp_state_t, for the heartbeat frame */
+    unsigned faults;         /* latched SVSDP_FAULT_* */
+    uint32_t cycle;          /* cycle counter, for the heartbeat frame */
+} rt_outputs_t;
+
+/* Counters a driver keeps (reported in the status, never reset silently). */
+typedef struct {
+    uint64_t rx_frames, tx_frames;
+    uint64_t unknown_id;     /* frames with an ID the DBC does not define */
+    uint64_t wrong_dlc;      /* known ID, wrong length */
+    uint64_t out_of_range;   /* a signal outside its DBC range */
+    uint64_t malformed;      /* transport-level garbage (e.g. a bad SLCAN line) */
+    uint64_t overflow;       /* receive buffer overflow / dropped bytes */
+    uint64_t tx_errors;      /* a frame that could not be sent this cycle */
+    uint64_t timeouts;       /* input timeouts (a stale input appeared) */
+} rt_io_counters_t;
+
+typedef struct {
+    const char *name;
+    /* Open with the runtime configuration and the device (the part after
+     * the colon of --io, may be empty). 0 or -1 with a message in err. */
+    int (*open)(void **ctx, const rt_config_t *cfg, const char *device, char *err, size_t err_size);
+    /* Non-blocking: drain what arrived, update *in (now_ns is CLOCK_MONOTONIC). */
+    void (*read_inputs)(void *ctx, int64_t now_ns, rt_inputs_t *in);
+    /* Non-blocking: send this cycle's commands (and the sim steps its plant). */
+    void (*write_outputs)(void *ctx, int64_t now_ns, const rt_outputs_t *out);
+    /* Counters so far. */
+    void (*counters)(void *ctx, rt_io_counters_t *out);
+    void (*close)(void *ctx);
+} rt_io_driver_t;
+
+extern const rt_io_driver_t rt_io_sim;
+extern const rt_io_driver_t rt_io_slcan;
+extern const rt_io_driver_t rt_io_socketcan;
+
+#endif
