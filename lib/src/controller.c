@@ -64,9 +64,8 @@ static svsdp_real triangle(svsdp_real a, svsdp_real period, svsdp_real t) {
 /* Requests that touch the trajectory, applied after the supervisor accepted. */
 static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
                                       const svsdp_controller_inputs_t *in, unsigned present) {
-    if ((in->request == SVSDP_REQUEST_RESUME || in->request == SVSDP_REQUEST_MOVE) &&
-        s->trajectory.moving) {
-        return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* a stop is still running */
+    if (in->request == SVSDP_REQUEST_RESUME && s->supervisor.state == SVSDP_STATE_HOLD && s->trajectory.moving) {
+        return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* the stop of the HOLD is still running */
     }
     const svsdp_refusal_t refusal =
         svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, in->target_m, present);
@@ -203,7 +202,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             present |= SVSDP_FAULT_CONTROL_INVALID;
         }
     } else {
-        out->x_ref_m = in->x_m;
+        if (enabled(s->supervisor.state) && present == 0u) {
+            present |= SVSDP_FAULT_CONTROL_INVALID; /* enabled but no valid dt: cannot control */
+        }
+        safe_outputs(p, out);
+        out->x_ref_m = svsdp_finite(in->x_m) ? in->x_m : s->hold_x_m;
         out->v_ref_mps = out->a_ref_mps2 = SVSDP_R(0.0);
         out->pH_ref_Pa = SVSDP_R(0.0);
         out->kad_m3psPa = SVSDP_R(0.0);

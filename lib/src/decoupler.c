@@ -67,7 +67,8 @@ svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *p, svsdp_scm_state_t 
     svsdp_real lambda, delta;
     coefficients(p, g, choose_direction(p, scm, g, ql_m3ps), &lambda, &delta);
     const svsdp_real wm = (g->alpha + g->h) / (g->h * lambda) * ql_m3ps;
-    return (g->alpha + g->h) * delta * wm;
+    /* >= 0 also inside the SCM band, where wm may have the other sign */
+    return svsdp_fmax((g->alpha + g->h) * delta * wm, SVSDP_R(0.0));
 }
 
 void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm,
@@ -80,7 +81,7 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *sc
     out->lambda_m3prad = lambda;
     out->delta_m3prad = delta;
     out->wm_radps = ah / (g->h * lambda) * ql_m3ps;
-    out->qh_max_m3ps = ah * delta * out->wm_radps;
+    out->qh_max_m3ps = svsdp_fmax(ah * delta * out->wm_radps, SVSDP_R(0.0));
     /* eq. 20: QAV = alpha Delta/(H Lambda) QL - alpha/(alpha+H)^2 QH */
     out->q_av_m3ps = g->alpha / (ah * ah) * (out->qh_max_m3ps - qh_m3ps);
     out->q_bv_m3ps = g->h * out->q_av_m3ps;

@@ -89,7 +89,10 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
                                 const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa,
                                 svsdp_real *qh_min_m3ps, svsdp_real *qh_max_m3ps);
 
-/* One control cycle. Never fails; see the outputs' state, faults, refusal. */
+/* One control cycle. Never fails; see the outputs' state, faults, refusal.
+ * Every output field is written every cycle. An enabled controller given a
+ * non-finite or non-positive dt_s faults (CONTROL_INVALID). RESUME is
+ * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running. */
 void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
                            const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
 

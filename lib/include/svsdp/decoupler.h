@@ -77,7 +77,9 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *params, svsdp_scm_state_
                         svsdp_w1_t *out);
 
 /* The feasibility bound QH <= (alpha + H) Delta wm of eq. 21 for load flow
- * ql, with the direction the SCM would choose (the SCM state is updated). */
+ * ql, with the direction the SCM would choose (the SCM state is updated);
+ * never below 0 (inside the SCM band wm may have the other sign than the
+ * direction assumed). */
 svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *params, svsdp_scm_state_t *scm,
                            const svsdp_w2_t *g, svsdp_real ql_m3ps);
 

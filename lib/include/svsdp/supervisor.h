@@ -6,7 +6,8 @@
  *   READY --MOVE(target)--> TRACKING --(move finished)--> READY
  *   TRACKING --HOLD--> HOLD --RESUME--> TRACKING
  *   any --DISABLE--> DISABLED (not out of FAULT)
- *   any --fault--> FAULT (latched) --RESET_FAULT (conditions gone)--> DISABLED
+ *   any enabled state --fault--> FAULT (latched) --RESET_FAULT (conditions gone)--> DISABLED
+ *   DISABLED does not latch a fault: ENABLE is refused (FAULT_PRESENT) while one is present
  *
  * Every request is answered with a refusal code (SVSDP_REFUSAL_NONE when it
  * was accepted). Monitoring: sensor plausibility (NaN, range, rate), the
