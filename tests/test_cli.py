@@ -98,3 +98,29 @@ def test_bad_config_exits_2_with_file_key_reason(tmp_path):
 def test_unknown_scenario_exits_2():
     proc = run("simulate", "no-such-scenario", expect=2)
     assert "no-such-scenario" in proc.stderr and "file not found" in proc.stderr
+
+
+CONTROLLER_FIELDS = {"t_s", "x_ref_m", "xdot_ref_mps", "pL_Pa", "pH_Pa", "pH_ref_Pa", "ql_m3ps", "qh_m3ps",
+                     "wm_ref_radps", "q_av_ref_m3ps", "q_bv_ref_m3ps", "state"}
+
+
+def test_closed_loop_summary_and_controller_channel(tmp_path):
+    run("simulate", "fig9-tracking", "--summary", str(tmp_path / "s.json"), "--mcap", str(tmp_path / "r.mcap"),
+        "--plot", str(tmp_path / "p.png"), "--set", "scenario.duration=4.0")
+    summary = json.loads((tmp_path / "s.json").read_text())
+    assert SUMMARY_KEYS | {"max_abs_tracking_error_m", "rms_tracking_error_m", "min_valve_flow_ref_m3ps",
+                           "min_chamber_pressure_while_moving_Pa"} <= set(summary)
+    assert summary["sim_time_s"] == pytest.approx(4.0, abs=2e-3)     # the --set override took effect
+    with open(tmp_path / "r.mcap", "rb") as stream:
+        reader = make_reader(stream)
+        channels = {ch.topic: ch for ch in reader.get_summary().channels.values()}
+        schema = reader.get_summary().schemas[channels["/svsdp/controller"].schema_id]
+        assert CONTROLLER_FIELDS <= set(json.loads(schema.data)["properties"])
+        states = [json.loads(m.data)["state"] for _s, _c, m in reader.iter_messages(topics=["/svsdp/controller"])]
+    assert len(states) == 4000 and states[0] == 1 and 3 in states   # ENABLE in the first cycle ... TRACKING
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_set_with_an_unknown_key_exits_2():
+    proc = run("simulate", "fig9-tracking", "--set", "controller.design.no_such_knob=1", expect=2)
+    assert "design.no_such_knob" in proc.stderr and "no such key" in proc.stderr
