@@ -34,13 +34,25 @@ PLANT_OBJ := $(patsubst harness/plant/src/%.cpp,$(BUILD)/obj/plant/%.o,$(PLANT_S
 PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
 PLANT_EXT_STAMP := $(BUILD)/.plant-cffi
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime test run bench clean
+# The cyclic runtime (C11, POSIX): its own sources, the code generated from
+# the DBC (cantools) and the IDL (idlc), the library, the plant (sim I/O).
+RUNTIME_SRC := $(wildcard runtime/src/*.c)
+RUNTIME_HDR := $(wildcard runtime/src/*.h)
+RUNTIME_OBJ := $(patsubst runtime/src/%.c,$(BUILD)/obj/runtime/%.o,$(RUNTIME_SRC))
+GEN := $(BUILD)/gen
+GEN_SRC := $(GEN)/svsdp_dbc.c $(GEN)/svsdp.c
+GEN_OBJ := $(GEN)/svsdp_dbc.o $(GEN)/svsdp.o
+RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
+RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
+	-Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
+
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime runtime-test test run bench clean
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
 LIB_EXT_STAMPS := $(foreach r,$(REALS),$(BUILD)/.lib-cffi-$(r))
 
-all: deps $(PLANT_EXT_STAMP) lib $(LIB_EXT_STAMPS)
+all: deps $(PLANT_EXT_STAMP) lib $(LIB_EXT_STAMPS) $(RUNTIME_BIN)
 
 deps: deps-apt deps-venv
 
@@ -118,18 +130,6 @@ lib-arm: deps-apt
 	arm-none-eabi-ar rcs $(BUILD)/arm/libsvsdp_m4f.a $(BUILD)/arm/*.o
 	arm-none-eabi-size -t $(BUILD)/arm/libsvsdp_m4f.a
 
-# The cyclic runtime (C11, POSIX): its own sources, the code generated from
-# the DBC (cantools) and the IDL (idlc), the library, the plant (sim I/O).
-RUNTIME_SRC := $(wildcard runtime/src/*.c)
-RUNTIME_HDR := $(wildcard runtime/src/*.h)
-RUNTIME_OBJ := $(patsubst runtime/src/%.c,$(BUILD)/obj/runtime/%.o,$(RUNTIME_SRC))
-GEN := $(BUILD)/gen
-GEN_SRC := $(GEN)/svsdp_dbc.c $(GEN)/svsdp.c
-GEN_OBJ := $(GEN)/svsdp_dbc.o $(GEN)/svsdp.o
-RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
-RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
-	-Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
-
 $(GEN)/svsdp_dbc.c $(GEN)/svsdp_dbc.h: configs/svsdp.dbc $(VENV)/.stamp
 	@mkdir -p $(GEN)
 	$(VENV)/bin/cantools generate_c_source --database-name svsdp_dbc -o $(GEN) configs/svsdp.dbc
@@ -151,14 +151,34 @@ $(RUNTIME_BIN): $(RUNTIME_OBJ) $(GEN_OBJ) $(BUILD)/lib/libsvsdp_double.a $(PLANT
 
 runtime: deps $(RUNTIME_BIN)
 
-test: all lib-test
+# Runtime test programs: C unit tests (cmocka) and the helpers the pytest
+# suites start as processes.
+RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan
+RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo
+
+$(BUILD)/tests/test_spsc: runtime/tests/test_spsc.c runtime/src/rt_spsc.h
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) $< -lcmocka -lpthread -o $@
+
+$(BUILD)/tests/test_spsc_tsan: runtime/tests/test_spsc.c runtime/src/rt_spsc.h
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -O1 -fsanitize=thread $< -lcmocka -lpthread -o $@
+
+$(BUILD)/tests/dds_echo: runtime/tests/dds_echo.c $(BUILD)/obj/runtime/rt_dds.o $(GEN)/svsdp.o
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) $^ -lddsc -lpthread -o $@
+
+runtime-test: $(RUNTIME_TEST_BINS)
+	@set -e; for t in $(RUNTIME_TEST_BINS); do echo "== $$t"; $$t; done
+
+test: all lib-test runtime-test $(RUNTIME_TEST_TOOLS)
 	$(VENV)/bin/pytest
 
-# The main job: the closed-loop demo (paper fig. 9) on the simulated plant.
+# The main job: the cyclic runtime in real time with the simulated plant on
+# the paper's fig. 9 program (configs/runtime.yaml).
 run: all
 	@mkdir -p $(BUILD)/run
-	$(VENV)/bin/svsdp simulate fig9-tracking --summary $(BUILD)/run/fig9-summary.json \
-	  --plot $(BUILD)/run/fig9.png --mcap $(BUILD)/run/fig9.mcap
+	$(RUNTIME_BIN) --config configs/runtime.yaml --io sim --summary $(BUILD)/run/runtime-summary.json
 
 $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsdp_double.a
 	@mkdir -p $(dir $@)

@@ -71,11 +71,13 @@ typedef struct {
     /* the built-in program */
     rt_program_step_t program[RT_PROGRAM_MAX];
     int program_length;
+    int program_autostart;               /* run it from the first cycle (else on START_TRAJECTORY) */
 } rt_config_t;
 
-/* Load path (NULL: configs/runtime.yaml next to the executable's source tree,
- * see rt_config_default_path). 0 on success; -1 with a message in err that
- * names the file, the key, the value and what was expected. */
+/* Load path (NULL: $SVSDP_CONFIG, else configs/runtime.yaml relative to the
+ * current directory) and the plant and controller YAMLs it names. 0 on
+ * success; -1 with a message in err that names the file, the key, the value
+ * and what was expected. */
 int rt_config_load(const char *path, rt_config_t *cfg, char *err, size_t err_size);
 
 #endif

@@ -65,11 +65,35 @@ int rt_dds_pop_setpoint(rt_dds_t *dds, rt_setpoint_t *out);
 int rt_dds_push_telemetry(rt_dds_t *dds, const rt_telemetry_t *t);
 int rt_dds_push_status(rt_dds_t *dds, const rt_status_t *s);
 
-/* Samples dropped because a queue was full, so far. */
+/* Samples dropped because a queue was full, so far: telemetry and status
+ * (the pushes). The bridge takes from DDS only what fits in the cycle-bound
+ * queues and leaves the rest in the readers' histories: commands are never
+ * dropped (keep all; a full history pushes back on the writers), setpoints
+ * are superseded (keep last 8: the newest win) and not counted. */
 uint64_t rt_dds_dropped(const rt_dds_t *dds);
 
+/* Telemetry decimation: rt_dds_push_telemetry queues a sample only when
+ * t->cycle % telemetry_decimation == 0 (<= 0 in the config counts as 1) and
+ * returns 0 without doing anything for the others, so the cycle may push
+ * every cycle or decimate itself with the same rule (idempotent). This
+ * tells in advance, so that the cycle can skip filling the sample. */
+int rt_dds_telemetry_due(const rt_dds_t *dds, uint64_t cycle);
+
+/* Counters of the bridge; any thread, lock-free (each counter has one writer). */
+typedef struct {
+    uint64_t telemetry_dropped, status_dropped;      /* push found the queue full */
+    uint64_t telemetry_written, status_written;      /* dds_write succeeded */
+    uint64_t write_errors;                           /* dds_write failed */
+    uint64_t commands_received, setpoints_received;  /* taken from DDS, queued for the cycle */
+} rt_dds_stats_t;
+void rt_dds_get_stats(const rt_dds_t *dds, rt_dds_stats_t *out);
+
 /* Publish `final` (reliable, transient-local), wait until the writers have
- * delivered it or timeout_s passed, stop the thread, delete everything. */
+ * delivered it or timeout_s passed, stop the thread, delete everything.
+ * Call it once, after the producers (cycle, monitor) have stopped pushing.
+ * The thread is stopped first (it writes what is still queued), so `final`
+ * is the last status written and the one a late reader gets. NULL final:
+ * nothing is published. Outside the cycle (blocks up to timeout_s). */
 void rt_dds_stop(rt_dds_t *dds, const rt_status_t *final, double timeout_s);
 
 #endif

@@ -1,0 +1,63 @@
+# The cyclic runtime (build/bin/svsdp-runtime): cycle, real time, I/O, the
+# simulated plant, the controller's files, DDS and the built-in program that
+# `make run` executes (paper fig. 9, as configs/scenarios/fig9-tracking.yaml).
+#
+# Loaded by runtime/src/rt_config.c against a schema: every key below is
+# required, unknown keys are errors, every number is a quantity
+# {value, unit, note} whose unit must be exactly the one shown here.
+# Relative paths are resolved against the folder of this file.
+# Command-line options (--duration, --io) override the values here.
+
+cycle:
+  period: {value: 1.0e-3, unit: s, note: "control period; (0, 0.1] s"}
+  overrun_policy: skip              # skip: drop the missed cycles; fault: fault after overrun_fault_count in a row
+  overrun_fault_count: {value: 3, unit: "1", note: "consecutive overruns that fault (policy fault); >= 1"}
+  duration: {value: 17.5, unit: s, note: "run time; 0 = until stopped (SIGINT/SIGTERM); 17.5 s covers fig. 9"}
+  stop_ramp: {value: 0.2, unit: s, note: "controlled stop: the speed reference ramps to zero in this time"}
+  progress_period: {value: 1.0, unit: s, note: "period of the progress line on stdout; 0 = none"}
+
+realtime:
+  sched_priority: {value: 80, unit: "1", note: "SCHED_FIFO priority 1..99; 0 = do not ask for real-time scheduling"}
+  lock_memory: true                 # mlockall(MCL_CURRENT | MCL_FUTURE)
+  cpu: {value: -1, unit: "1", note: "CPU the cyclic thread is pinned to; -1 = any"}
+  required: false                   # true: exit 2 when the priority, memory lock or CPU is refused
+
+io:
+  default: sim                      # sim | slcan:DEVICE | socketcan:IFACE (--io overrides)
+  input_timeout_periods: {value: 3, unit: "1", note: "an input is stale after this many periods without a frame"}
+  can_bitrate: {value: 1000000, unit: bit/s, note: "CAN bitrate (SLCAN: 10k 20k 50k 100k 125k 250k 500k 800k 1M)"}
+  dbc: svsdp.dbc                    # the CAN database the frames are coded with
+
+sim:
+  plant: plant.yaml                 # parameters of the simulated plant (the sim driver)
+  initial:
+    position: {value: 0.05, unit: m, note: "piston position at start, fig. 9"}
+    pressure_a: {value: 17.3e5, unit: Pa, note: "chamber A gauge pressure at start (below pset: the run begins PRESSURIZING)"}
+    pressure_b: {value: 25.0e5, unit: Pa, note: "chamber B gauge pressure at start"}
+  load_force: {value: 0.0, unit: N, note: "constant external force, positive against extension; fig. 9 is unloaded"}
+
+controller:
+  plant: plant.yaml                 # the nominal physical model the controller design uses
+  config: controller.yaml           # design targets, limits and model estimates
+
+dds:
+  enabled: true
+  domain_id: {value: 0, unit: "1", note: "DDS domain 0..230"}
+  telemetry_decimation: {value: 10, unit: "1", note: "publish telemetry every Nth cycle; >= 1"}
+  config: cyclonedds.xml            # Cyclone DDS XML (sets CYCLONEDDS_URI); "" = Cyclone's defaults
+
+# The built-in program: requests enable disable move hold resume reset_fault;
+# states DISABLED PRESSURIZING READY TRACKING HOLD FAULT.
+program_autostart: true             # run it from the first cycle; false: on the DDS command START_TRAJECTORY
+program:
+  - {request: enable}
+  - {wait_state: READY}
+  - {wait: {value: 0.5, unit: s, note: "settle after pressurizing"}}
+  - {request: move, target: {value: 0.60, unit: m, note: "fig. 9 first move"}}
+  - {wait_state: READY}
+  - {wait: {value: 1.5, unit: s, note: "rest at 0.60 m"}}
+  - {request: move, target: {value: 0.15, unit: m, note: "fig. 9 second move"}}
+  - {wait_state: READY}
+  - {wait: {value: 1.0, unit: s, note: "rest at 0.15 m"}}
+  - {request: move, target: {value: 0.40, unit: m, note: "fig. 9 third move"}}
+  - {wait_state: READY}

@@ -1,0 +1,261 @@
+/*
+ * rt_can_frames.c - rt_outputs_t / rt_inputs_t <-> the DBC frames, through
+ * the functions cantools generates from configs/svsdp.dbc (no hand-written
+ * bit packing or scaling here). See rt_can_frames.h.
+ */
+#include "rt_can_frames.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "svsdp_dbc.h"
+
+_Static_assert(RT_STALE_DRIVE == 1u << RT_CAN_IN_DRIVE, "stale bit of the drive input");
+_Static_assert(RT_STALE_PRESSURES == 1u << RT_CAN_IN_PRESSURES, "stale bit of the pressures");
+_Static_assert(RT_STALE_POSITION == 1u << RT_CAN_IN_POSITION, "stale bit of the position");
+_Static_assert(SVSDP_DBC_RUNTIME_STATUS_LENGTH <= RT_CAN_MAX_DLEN, "classic CAN frames only");
+
+int rt_can_map_init_params(rt_can_map_t *m, double period_s, int input_timeout_periods,
+                           char *err, size_t err_size)
+{
+    memset(m, 0, sizeof *m);
+    if (!(isfinite(period_s) && period_s > 0.0 && period_s <= 10.0)) {
+        snprintf(err, err_size, "can: period %g s out of range (0, 10] s", period_s);
+        return -1;
+    }
+    if (input_timeout_periods < 1 || input_timeout_periods > 100000) {
+        snprintf(err, err_size, "can: input timeout of %d periods out of range 1..100000",
+                 input_timeout_periods);
+        return -1;
+    }
+    m->timeout_ns = (int64_t)llround((double)input_timeout_periods * period_s * 1e9);
+    double every = round((double)SVSDP_DBC_RUNTIME_STATUS_CYCLE_TIME_MS * 1e-3 / period_s);
+    m->status_every = every < 1.0 ? 1u : (every > 1e6 ? 1000000u : (uint32_t)every);
+    m->speed_ref_lsb = svsdp_dbc_drive_command_speed_ref_decode(1) - svsdp_dbc_drive_command_speed_ref_decode(0);
+    m->valve_a_lsb = svsdp_dbc_valve_command_valve_a_decode(1) - svsdp_dbc_valve_command_valve_a_decode(0);
+    m->valve_b_lsb = svsdp_dbc_valve_command_valve_b_decode(1) - svsdp_dbc_valve_command_valve_b_decode(0);
+    return 0;
+}
+
+int rt_can_map_init(rt_can_map_t *m, const rt_config_t *cfg, char *err, size_t err_size)
+{
+    return rt_can_map_init_params(m, cfg->period_s, cfg->input_timeout_periods, err, err_size);
+}
+
+/* The generated encoders truncate toward zero; half an LSB away from the
+ * offset makes that round to nearest. */
+static double to_nearest(double v, double offset, double lsb)
+{
+    return v >= offset ? v + 0.5 * lsb : v - 0.5 * lsb;
+}
+
+static void accept(rt_can_map_t *m, int input, int64_t now_ns)
+{
+    unsigned bit = 1u << input;
+    m->last_ns[input] = now_ns;
+    m->received |= bit;
+    m->timed_out &= ~bit;
+}
+
+static rt_can_rx_result_t reject(rt_can_rx_result_t why, rt_io_counters_t *c)
+{
+    switch (why) {
+    case RT_CAN_RX_UNKNOWN_ID: c->unknown_id++; break;
+    case RT_CAN_RX_WRONG_DLC: c->wrong_dlc++; break;
+    case RT_CAN_RX_OUT_OF_RANGE: c->out_of_range++; break;
+    default: break;
+    }
+    return why;
+}
+
+static rt_can_rx_result_t decode_drive_feedback(rt_can_map_t *m, const rt_can_frame_t *f, int64_t now_ns,
+                                                rt_inputs_t *in, rt_io_counters_t *c)
+{
+    struct svsdp_dbc_drive_feedback_t msg;
+    if (f->dlc != SVSDP_DBC_DRIVE_FEEDBACK_LENGTH ||
+        svsdp_dbc_drive_feedback_unpack(&msg, f->data, f->dlc) != 0)
+        return reject(RT_CAN_RX_WRONG_DLC, c);
+    if (!svsdp_dbc_drive_feedback_speed_is_in_range(msg.speed) ||
+        !svsdp_dbc_drive_feedback_torque_is_in_range(msg.torque) ||
+        !svsdp_dbc_drive_feedback_status_is_in_range(msg.status))
+        return reject(RT_CAN_RX_OUT_OF_RANGE, c);
+    in->wm_radps = svsdp_dbc_drive_feedback_speed_decode(msg.speed);
+    in->torque_Nm = svsdp_dbc_drive_feedback_torque_decode(msg.torque);
+    in->drive_status = (unsigned)svsdp_dbc_drive_feedback_status_decode(msg.status);
+    accept(m, RT_CAN_IN_DRIVE, now_ns);
+    return RT_CAN_RX_ACCEPTED;
+}
+
+static rt_can_rx_result_t decode_pressures(rt_can_map_t *m, const rt_can_frame_t *f, int64_t now_ns,
+                                           rt_inputs_t *in, rt_io_counters_t *c)
+{
+    struct svsdp_dbc_chamber_pressures_t msg;
+    if (f->dlc != SVSDP_DBC_CHAMBER_PRESSURES_LENGTH ||
+        svsdp_dbc_chamber_pressures_unpack(&msg, f->data, f->dlc) != 0)
+        return reject(RT_CAN_RX_WRONG_DLC, c);
+    if (!svsdp_dbc_chamber_pressures_pressure_a_is_in_range(msg.pressure_a) ||
+        !svsdp_dbc_chamber_pressures_pressure_b_is_in_range(msg.pressure_b))
+        return reject(RT_CAN_RX_OUT_OF_RANGE, c);
+    in->pA_Pa = svsdp_dbc_chamber_pressures_pressure_a_decode(msg.pressure_a);
+    in->pB_Pa = svsdp_dbc_chamber_pressures_pressure_b_decode(msg.pressure_b);
+    accept(m, RT_CAN_IN_PRESSURES, now_ns);
+    return RT_CAN_RX_ACCEPTED;
+}
+
+static rt_can_rx_result_t decode_position(rt_can_map_t *m, const rt_can_frame_t *f, int64_t now_ns,
+                                          rt_inputs_t *in, rt_io_counters_t *c)
+{
+    struct svsdp_dbc_position_t msg;
+    if (f->dlc != SVSDP_DBC_POSITION_LENGTH ||
+        svsdp_dbc_position_unpack(&msg, f->data, f->dlc) != 0)
+        return reject(RT_CAN_RX_WRONG_DLC, c);
+    if (!svsdp_dbc_position_position_is_in_range(msg.position))
+        return reject(RT_CAN_RX_OUT_OF_RANGE, c);
+    in->x_m = svsdp_dbc_position_position_decode(msg.position);
+    accept(m, RT_CAN_IN_POSITION, now_ns);
+    return RT_CAN_RX_ACCEPTED;
+}
+
+rt_can_rx_result_t rt_can_decode_frame(rt_can_map_t *m, const rt_can_frame_t *f, int64_t now_ns,
+                                       rt_inputs_t *in, rt_io_counters_t *c)
+{
+    if ((f->id & (RT_CAN_EFF_FLAG | RT_CAN_RTR_FLAG)) != 0 || f->dlc > RT_CAN_MAX_DLEN)
+        return reject(RT_CAN_RX_UNKNOWN_ID, c);
+    switch (f->id) {
+    case SVSDP_DBC_DRIVE_FEEDBACK_FRAME_ID:
+        return decode_drive_feedback(m, f, now_ns, in, c);
+    case SVSDP_DBC_CHAMBER_PRESSURES_FRAME_ID:
+        return decode_pressures(m, f, now_ns, in, c);
+    case SVSDP_DBC_POSITION_FRAME_ID:
+        return decode_position(m, f, now_ns, in, c);
+    case SVSDP_DBC_DRIVE_COMMAND_FRAME_ID:
+    case SVSDP_DBC_VALVE_COMMAND_FRAME_ID:
+    case SVSDP_DBC_RUNTIME_STATUS_FRAME_ID:
+        m->not_input++;
+        return RT_CAN_RX_NOT_INPUT;
+    default:
+        return reject(RT_CAN_RX_UNKNOWN_ID, c);
+    }
+}
+
+void rt_can_update_stale(rt_can_map_t *m, int64_t now_ns, rt_inputs_t *in, rt_io_counters_t *c)
+{
+    if (!m->started) {
+        m->started = 1;
+        m->start_ns = now_ns;
+    }
+    unsigned stale = 0;
+    for (int i = 0; i < RT_CAN_IN_COUNT; i++) {
+        unsigned bit = 1u << i;
+        int64_t since = (m->received & bit) ? m->last_ns[i] : m->start_ns;
+        int over = now_ns - since > m->timeout_ns;
+        if (!(m->received & bit) || over)
+            stale |= bit;
+        if (over && !(m->timed_out & bit)) {
+            m->timed_out |= bit;
+            c->timeouts++;
+        }
+    }
+    in->stale = stale;
+}
+
+static void put(rt_can_frame_t *f, uint32_t id, int packed)
+{
+    f->id = id;
+    /* pack returns the length; it cannot fail with an 8-byte buffer */
+    f->dlc = packed > 0 && packed <= RT_CAN_MAX_DLEN ? (uint8_t)packed : 0;
+}
+
+static void encode_drive_command(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
+                                 rt_io_counters_t *c)
+{
+    struct svsdp_dbc_drive_command_t msg;
+    svsdp_dbc_drive_command_init(&msg);
+    double speed = out->wm_ref_radps;
+    int enable = out->enable != 0;
+    if (!svsdp_dbc_drive_command_speed_ref_is_in_phys_range(speed)) {
+        c->out_of_range++;
+        speed = 0.0;
+        enable = 0;
+    }
+    msg.enable = svsdp_dbc_drive_command_enable_encode(enable ? 1.0 : 0.0);
+    msg.counter = svsdp_dbc_drive_command_counter_encode((double)m->drive_counter);
+    msg.speed_ref = svsdp_dbc_drive_command_speed_ref_encode(
+        to_nearest(speed, svsdp_dbc_drive_command_speed_ref_decode(0), m->speed_ref_lsb));
+    if (!svsdp_dbc_drive_command_speed_ref_is_in_range(msg.speed_ref)) { /* cannot happen */
+        msg.speed_ref = svsdp_dbc_drive_command_speed_ref_encode(0.0);
+        msg.enable = svsdp_dbc_drive_command_enable_encode(0.0);
+    }
+    m->drive_counter = (uint8_t)((m->drive_counter + 1u) % 16u);
+    memset(f->data, 0, sizeof f->data);
+    put(f, SVSDP_DBC_DRIVE_COMMAND_FRAME_ID, svsdp_dbc_drive_command_pack(f->data, &msg, sizeof f->data));
+}
+
+static uint16_t encode_valve(double cmd, double lsb, int which, rt_io_counters_t *c)
+{
+    if (which == 0) {
+        if (!svsdp_dbc_valve_command_valve_a_is_in_phys_range(cmd)) {
+            c->out_of_range++;
+            cmd = 0.0;
+        }
+        uint16_t raw = svsdp_dbc_valve_command_valve_a_encode(
+            to_nearest(cmd, svsdp_dbc_valve_command_valve_a_decode(0), lsb));
+        return svsdp_dbc_valve_command_valve_a_is_in_range(raw) ? raw
+                                                                 : svsdp_dbc_valve_command_valve_a_encode(0.0);
+    }
+    if (!svsdp_dbc_valve_command_valve_b_is_in_phys_range(cmd)) {
+        c->out_of_range++;
+        cmd = 0.0;
+    }
+    uint16_t raw = svsdp_dbc_valve_command_valve_b_encode(
+        to_nearest(cmd, svsdp_dbc_valve_command_valve_b_decode(0), lsb));
+    return svsdp_dbc_valve_command_valve_b_is_in_range(raw) ? raw
+                                                             : svsdp_dbc_valve_command_valve_b_encode(0.0);
+}
+
+static void encode_valve_command(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
+                                 rt_io_counters_t *c)
+{
+    struct svsdp_dbc_valve_command_t msg;
+    svsdp_dbc_valve_command_init(&msg);
+    msg.valve_a = encode_valve(out->valve_a_cmd, m->valve_a_lsb, 0, c);
+    msg.valve_b = encode_valve(out->valve_b_cmd, m->valve_b_lsb, 1, c);
+    memset(f->data, 0, sizeof f->data);
+    put(f, SVSDP_DBC_VALVE_COMMAND_FRAME_ID, svsdp_dbc_valve_command_pack(f->data, &msg, sizeof f->data));
+}
+
+static void encode_runtime_status(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
+                                  rt_io_counters_t *c)
+{
+    struct svsdp_dbc_runtime_status_t msg;
+    svsdp_dbc_runtime_status_init(&msg);
+    double state = (double)out->state;
+    if (!svsdp_dbc_runtime_status_state_is_in_phys_range(state)) {
+        c->out_of_range++;
+        state = (double)SVSDP_DBC_RUNTIME_STATUS_STATE_FAULT_CHOICE;
+    }
+    double faults = (double)out->faults;
+    if (!svsdp_dbc_runtime_status_faults_is_in_phys_range(faults)) {
+        c->out_of_range++;
+        faults = svsdp_dbc_runtime_status_faults_decode(UINT16_MAX); /* saturate: never hide a fault */
+    }
+    msg.state = svsdp_dbc_runtime_status_state_encode(state);
+    msg.faults = svsdp_dbc_runtime_status_faults_encode(faults);
+    msg.cycle = svsdp_dbc_runtime_status_cycle_encode((double)out->cycle);
+    msg.counter = svsdp_dbc_runtime_status_counter_encode((double)m->status_counter);
+    m->status_counter = (uint8_t)((m->status_counter + 1u) % 16u);
+    memset(f->data, 0, sizeof f->data);
+    put(f, SVSDP_DBC_RUNTIME_STATUS_FRAME_ID, svsdp_dbc_runtime_status_pack(f->data, &msg, sizeof f->data));
+}
+
+size_t rt_can_encode_outputs(rt_can_map_t *m, const rt_outputs_t *out,
+                             rt_can_frame_t frames[RT_CAN_TX_MAX], rt_io_counters_t *c)
+{
+    size_t n = 0;
+    encode_drive_command(m, out, &frames[n++], c);
+    encode_valve_command(m, out, &frames[n++], c);
+    if (m->status_every > 0 && out->cycle % m->status_every == 0)
+        encode_runtime_status(m, out, &frames[n++], c);
+    return n;
+}

@@ -1,0 +1,102 @@
+/*
+ * rt_can_frames.h - the runtime's CAN frames (configs/svsdp.dbc) mapped to
+ * and from rt_outputs_t / rt_inputs_t, with the code cantools generates from
+ * the DBC (build/gen/svsdp_dbc.h) doing all packing, scaling and range
+ * checks. Shared by the SLCAN and the SocketCAN transports.
+ *
+ * Receive: every frame is checked before it may touch rt_inputs_t: a known
+ * input ID, the exact DBC length, every signal inside its DBC range. A frame
+ * that fails is counted (unknown_id, wrong_dlc, out_of_range) and dropped
+ * whole; the inputs keep their last good values. Each input (drive
+ * feedback, pressures, position) has a freshness time stamp; rt_can_update_
+ * stale sets its RT_STALE_* bit while it was never received or is older than
+ * input_timeout_periods * period_s, and counts one timeout each time the
+ * age first exceeds the timeout (for an input never received: the timeout
+ * measured from the first update).
+ *
+ * Transmit: DriveCommand and ValveCommand every cycle, RuntimeStatus every
+ * Nth cycle (N = its DBC cycle time / period_s, rounded, at least 1: every
+ * 10th cycle at 1 ms). A command value that is not finite or outside its
+ * DBC range is counted (out_of_range) and replaced by the safe value: drive
+ * disabled with speed reference 0, valve command 0.
+ *
+ * No allocation, no system call, O(1) per frame.
+ */
+#ifndef SVSDP_RT_CAN_FRAMES_H
+#define SVSDP_RT_CAN_FRAMES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "rt_config.h"
+#include "rt_io.h"
+
+/* Flags in rt_can_frame_t.id, the values of Linux's CAN_EFF_FLAG and
+ * CAN_RTR_FLAG, so that the id is a struct can_frame can_id. */
+#define RT_CAN_EFF_FLAG 0x80000000u   /* extended (29-bit) identifier */
+#define RT_CAN_RTR_FLAG 0x40000000u   /* remote transmission request */
+#define RT_CAN_SFF_MASK 0x000007FFu
+#define RT_CAN_EFF_MASK 0x1FFFFFFFu
+#define RT_CAN_MAX_DLEN 8
+
+/* One classic CAN frame as both transports exchange it. */
+typedef struct {
+    uint32_t id;                    /* identifier | RT_CAN_*_FLAG */
+    uint8_t dlc;                    /* 0..8 */
+    uint8_t data[RT_CAN_MAX_DLEN];  /* dlc bytes used, the rest 0 */
+} rt_can_frame_t;
+
+/* Frames a cycle sends at most (DriveCommand, ValveCommand, RuntimeStatus). */
+#define RT_CAN_TX_MAX 3
+
+/* The inputs, index into the freshness arrays; bit (1 << i) is RT_STALE_*. */
+enum { RT_CAN_IN_DRIVE = 0, RT_CAN_IN_PRESSURES = 1, RT_CAN_IN_POSITION = 2, RT_CAN_IN_COUNT = 3 };
+
+typedef enum {
+    RT_CAN_RX_ACCEPTED = 0,      /* decoded into rt_inputs_t */
+    RT_CAN_RX_NOT_INPUT = 1,     /* a DBC frame the runtime sends itself (another master on the
+                                    bus?): ignored, counted in rt_can_map_t.not_input only */
+    RT_CAN_RX_UNKNOWN_ID = 2,    /* not in the DBC, or extended, or a remote frame */
+    RT_CAN_RX_WRONG_DLC = 3,     /* known input ID, length other than the DBC's */
+    RT_CAN_RX_OUT_OF_RANGE = 4   /* a signal outside its DBC range */
+} rt_can_rx_result_t;
+
+typedef struct {
+    int64_t timeout_ns;          /* input_timeout_periods * period_s */
+    uint32_t status_every;       /* RuntimeStatus every Nth cycle */
+    int started;                 /* the first rt_can_update_stale set start_ns */
+    int64_t start_ns;
+    int64_t last_ns[RT_CAN_IN_COUNT];  /* time of the last accepted frame */
+    unsigned received;           /* RT_STALE_* bits: accepted at least once */
+    unsigned timed_out;          /* RT_STALE_* bits: timeout counted, not refreshed since */
+    uint8_t drive_counter;       /* DriveCommand alive counter */
+    uint8_t status_counter;      /* RuntimeStatus alive counter */
+    uint64_t not_input;          /* RT_CAN_RX_NOT_INPUT frames */
+    /* one LSB and the offset of the transmitted scaled signals (from the
+     * generated decode functions, for round-to-nearest encoding) */
+    double speed_ref_lsb, valve_a_lsb, valve_b_lsb;
+} rt_can_map_t;
+
+/* From cfg->period_s (> 0) and cfg->input_timeout_periods (>= 1).
+ * 0, or -1 with a message in err. */
+int rt_can_map_init(rt_can_map_t *m, const rt_config_t *cfg, char *err, size_t err_size);
+
+/* The same from the two numbers (what rt_can_map_init reads from cfg). */
+int rt_can_map_init_params(rt_can_map_t *m, double period_s, int input_timeout_periods,
+                           char *err, size_t err_size);
+
+/* Check one received frame and, when it passes, decode it into *in and
+ * refresh that input's time stamp (now_ns). Counts rejections in *c
+ * (not rx_frames: that is the transport's). */
+rt_can_rx_result_t rt_can_decode_frame(rt_can_map_t *m, const rt_can_frame_t *f, int64_t now_ns,
+                                       rt_inputs_t *in, rt_io_counters_t *c);
+
+/* Set in->stale from the time stamps (after the cycle's frames were
+ * decoded); counts appearing timeouts in c->timeouts. */
+void rt_can_update_stale(rt_can_map_t *m, int64_t now_ns, rt_inputs_t *in, rt_io_counters_t *c);
+
+/* This cycle's frames into frames[0..n-1]; returns n (2 or 3). */
+size_t rt_can_encode_outputs(rt_can_map_t *m, const rt_outputs_t *out,
+                             rt_can_frame_t frames[RT_CAN_TX_MAX], rt_io_counters_t *c);
+
+#endif

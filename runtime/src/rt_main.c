@@ -1,0 +1,283 @@
+/*
+ * svsdp-runtime: the PLC-style cyclic runtime of the SvSDP drive.
+ *
+ *   svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE]
+ *                 [--duration S] [--summary FILE.json]
+ *
+ * Exit status: 0 finished without a latched fault, 3 finished in FAULT,
+ * 2 usage or configuration error. SIGINT/SIGTERM: controlled stop.
+ * The main thread sets everything up, runs the cycle in its own (real-time)
+ * thread, prints a progress line per second, publishes the status, and
+ * writes the summary at the end.
+ */
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "rt_runtime.h"
+#include "svsdp/design.h"
+
+static volatile sig_atomic_t g_stop; /* the signal handler's flag: the one global */
+
+static void on_signal(int sig) {
+    (void)sig;
+    g_stop = 1;
+}
+
+static void usage(FILE *f) {
+    fprintf(f, "usage: svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE] "
+               "[--duration S] [--summary FILE.json]\n");
+}
+
+static const rt_io_driver_t *driver_for(const char *spec, const char **device) {
+    static const rt_io_driver_t *const drivers[] = {&rt_io_sim, &rt_io_slcan, &rt_io_socketcan};
+    for (size_t i = 0; i < sizeof drivers / sizeof drivers[0]; ++i) {
+        const size_t n = strlen(drivers[i]->name);
+        if (strncmp(spec, drivers[i]->name, n) == 0 && (spec[n] == '\0' || spec[n] == ':')) {
+            *device = spec[n] == ':' ? spec + n + 1 : "";
+            return drivers[i];
+        }
+    }
+    return NULL;
+}
+
+/* SCHED_FIFO, mlockall and CPU affinity as configured; what was refused is
+ * written to why. 1 when everything asked for is active. */
+static int setup_realtime(const rt_config_t *cfg, pthread_attr_t *attr, char *why, size_t n) {
+    int ok = 1;
+    why[0] = '\0';
+    if (cfg->lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        snprintf(why + strlen(why), n - strlen(why), "mlockall: %s; ", strerror(errno));
+        ok = 0;
+    }
+    pthread_attr_init(attr);
+    if (cfg->sched_priority > 0) {
+        struct sched_param sp = {.sched_priority = cfg->sched_priority};
+        pthread_attr_setinheritsched(attr, PTHREAD_EXPLICIT_SCHED);
+        pthread_attr_setschedpolicy(attr, SCHED_FIFO);
+        pthread_attr_setschedparam(attr, &sp);
+    }
+    if (cfg->cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(cfg->cpu, &set);
+        pthread_attr_setaffinity_np(attr, sizeof set, &set);
+    }
+    return ok;
+}
+
+static void *cycle_thread(void *arg) {
+    rt_run(arg);
+    return NULL;
+}
+
+static void write_summary(const char *path, const rt_runtime_t *rt, const rt_status_t *st) {
+    FILE *f = fopen(path, "w");
+    if (f == NULL) {
+        fprintf(stderr, "svsdp-runtime: cannot write summary %s: %s\n", path, strerror(errno));
+        return;
+    }
+    const rt_config_t *cfg = rt->cfg;
+    fprintf(f, "{\n  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"skipped_cycles\": %llu,\n",
+            (unsigned long long)rt->cycles, (unsigned long long)rt->overruns,
+            (unsigned long long)rt->skipped_cycles);
+    fprintf(f, "  \"period_s\": %.9g,\n  \"latency_p50_s\": %.9g,\n  \"latency_p99_s\": %.9g,\n", cfg->period_s,
+            st->latency_p50_s, st->latency_p99_s);
+    fprintf(f, "  \"latency_p999_s\": %.9g,\n  \"latency_max_s\": %.9g,\n  \"exec_max_s\": %.9g,\n",
+            st->latency_p999_s, st->latency_max_s, st->exec_max_s);
+    fprintf(f, "  \"exec_p999_s\": %.9g,\n", rt_histogram_quantile_s(&rt->exec, 0.999));
+    fprintf(f, "  \"rt_active\": %s,\n  \"io\": \"%s\",\n", rt->rt_active ? "true" : "false", rt->driver->name);
+    fprintf(f, "  \"max_abs_tracking_error_m\": %.9g,\n  \"min_pA_Pa\": %.9g,\n  \"min_pB_Pa\": %.9g,\n",
+            rt->max_abs_error_m, rt->min_pA_Pa, rt->min_pB_Pa);
+    fprintf(f, "  \"final_state\": \"%s\",\n  \"state_at_stop\": \"%s\",\n", svsdp_state_name(rt->out.state),
+            svsdp_state_name(rt->state_at_stop));
+    fprintf(f, "  \"fault_reasons\": [");
+    const char *p = st->fault_reasons;
+    int first = 1;
+    while (*p) {
+        const char *comma = strchr(p, ',');
+        const size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        if (len > 0) {
+            fprintf(f, "%s\"%.*s\"", first ? "" : ", ", (int)len, p);
+            first = 0;
+        }
+        p += len + (comma ? 1 : 0);
+    }
+    fprintf(f, "],\n  \"faults\": %u,\n", rt->out.faults);
+    fprintf(f, "  \"rx_frames\": %llu,\n  \"tx_frames\": %llu,\n  \"unknown_id\": %llu,\n  \"wrong_dlc\": %llu,\n",
+            (unsigned long long)st->rx_frames, (unsigned long long)st->tx_frames,
+            (unsigned long long)st->unknown_id, (unsigned long long)st->wrong_dlc);
+    fprintf(f, "  \"out_of_range\": %llu,\n  \"malformed\": %llu,\n  \"overflow\": %llu,\n  \"input_timeouts\": %llu,\n",
+            (unsigned long long)st->out_of_range, (unsigned long long)st->malformed,
+            (unsigned long long)st->overflow, (unsigned long long)st->input_timeouts);
+    fprintf(f, "  \"commands_accepted\": %llu,\n  \"commands_rejected\": %llu,\n  \"last_rejection\": \"%s\"\n}\n",
+            (unsigned long long)st->commands_accepted, (unsigned long long)st->commands_rejected,
+            st->last_rejection);
+    fclose(f);
+}
+
+int main(int argc, char **argv) {
+    const char *config_path = NULL, *io_spec = NULL, *summary_path = NULL;
+    double duration = NAN;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        const int has_value = i + 1 < argc;
+        if (strcmp(a, "--config") == 0 && has_value) {
+            config_path = argv[++i];
+        } else if (strcmp(a, "--io") == 0 && has_value) {
+            io_spec = argv[++i];
+        } else if (strcmp(a, "--summary") == 0 && has_value) {
+            summary_path = argv[++i];
+        } else if (strcmp(a, "--duration") == 0 && has_value) {
+            char *end;
+            duration = strtod(argv[++i], &end);
+            if (*end != '\0' || !(duration >= 0.0) || !isfinite(duration)) {
+                fprintf(stderr, "svsdp-runtime: --duration: value '%s': expected seconds >= 0\n", argv[i]);
+                return 2;
+            }
+        } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        } else {
+            fprintf(stderr, "svsdp-runtime: unknown or incomplete argument '%s'\n", a);
+            usage(stderr);
+            return 2;
+        }
+    }
+
+    static rt_config_t cfg;
+    char err[512];
+    if (rt_config_load(config_path, &cfg, err, sizeof err) != 0) {
+        fprintf(stderr, "svsdp-runtime: %s\n", err);
+        return 2;
+    }
+    if (!isnan(duration)) {
+        cfg.duration_s = duration;
+    }
+    const char *spec = io_spec ? io_spec : cfg.io;
+    const char *device = "";
+    const rt_io_driver_t *driver = driver_for(spec, &device);
+    if (driver == NULL) {
+        fprintf(stderr, "svsdp-runtime: --io: value '%s': expected sim, slcan:DEVICE or socketcan:IFACE\n", spec);
+        return 2;
+    }
+
+    static rt_runtime_t rt;
+    memset(&rt, 0, sizeof rt);
+    rt.cfg = &cfg;
+    rt.driver = driver;
+    rt.stop_signal = &g_stop;
+    svsdp_design_report_t report;
+    const int rc = svsdp_design(&cfg.model, &cfg.targets, &rt.params, &report);
+    if (rc != SVSDP_OK) {
+        fprintf(stderr, "svsdp-runtime: %s: the controller design refused the parameters (code %d)\n",
+                cfg.source_path, rc);
+        return 2;
+    }
+    if (driver->open(&rt.io, &cfg, device, err, sizeof err) != 0) {
+        fprintf(stderr, "svsdp-runtime: %s\n", err);
+        return 2;
+    }
+    rt_inputs_t first = {0};
+    driver->read_inputs(rt.io, 0, &first);
+    if (svsdp_controller_init(&rt.params, &rt.ctrl, isfinite(first.x_m) ? first.x_m : cfg.sim_x0_m) != SVSDP_OK) {
+        fprintf(stderr, "svsdp-runtime: svsdp_controller_init refused the designed parameters\n");
+        driver->close(rt.io);
+        return 2;
+    }
+    rt_histogram_reset(&rt.latency);
+    rt_histogram_reset(&rt.exec);
+    if (cfg.dds_enabled) {
+        rt.dds = rt_dds_start(&cfg, err, sizeof err);
+        if (rt.dds == NULL) {
+            fprintf(stderr, "svsdp-runtime: %s\n", err);
+            driver->close(rt.io);
+            return 2;
+        }
+    }
+
+    pthread_attr_t attr;
+    char why[256];
+    rt.rt_active = setup_realtime(&cfg, &attr, why, sizeof why);
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    pthread_t thread;
+    int err_thread = pthread_create(&thread, &attr, cycle_thread, &rt);
+    if (err_thread == EPERM && (cfg.sched_priority > 0 || cfg.cpu >= 0)) {
+        snprintf(why + strlen(why), sizeof why - strlen(why), "SCHED_FIFO priority %d: %s; ",
+                 cfg.sched_priority, strerror(err_thread));
+        rt.rt_active = 0;
+        pthread_attr_destroy(&attr);
+        pthread_attr_init(&attr);
+        err_thread = pthread_create(&thread, &attr, cycle_thread, &rt);
+    }
+    if (err_thread != 0) {
+        fprintf(stderr, "svsdp-runtime: cannot start the cycle thread: %s\n", strerror(err_thread));
+        return 2;
+    }
+    if (!rt.rt_active) {
+        fprintf(stderr, "svsdp-runtime: real time not active (rt_active: false): %s\n", why);
+        if (cfg.realtime_required) {
+            g_stop = 1;
+            pthread_join(thread, NULL);
+            fprintf(stderr, "svsdp-runtime: %s: realtime.required is true: exiting\n", cfg.source_path);
+            return 2;
+        }
+    }
+    printf("svsdp-runtime: io %s%s%s, period %.3f ms, duration %s, rt_active %s\n", driver->name,
+           *device ? " " : "", device, cfg.period_s * 1e3, cfg.duration_s > 0 ? "set" : "until stopped",
+           rt.rt_active ? "true" : "false");
+    fflush(stdout);
+
+    /* monitor: progress each progress_period, status each 100 ms */
+    const struct timespec tick = {0, 100000000};
+    double next_progress = cfg.progress_period_s;
+    rt_snapshot_t snap;
+    rt_status_t st;
+    while (!atomic_load(&rt.finished)) {
+        nanosleep(&tick, NULL);
+        rt_snapshot_read(&rt, &snap);
+        if (rt.dds != NULL) {
+            rt_status_fill(&rt, &snap, 1, &st);
+            (void)rt_dds_push_status(rt.dds, &st);
+        }
+        if (cfg.progress_period_s > 0 && snap.t_s >= next_progress) {
+            next_progress += cfg.progress_period_s;
+            printf("t %7.3f s  %-12s  x %7.2f mm  e %+7.3f mm  pA %6.2f bar  pB %6.2f bar\n", snap.t_s,
+                   svsdp_state_name(snap.state), snap.x_m * 1e3, snap.error_m * 1e3, snap.pA_Pa / 1e5,
+                   snap.pB_Pa / 1e5);
+            fflush(stdout);
+        }
+    }
+    pthread_join(thread, NULL);
+    rt_snapshot_read(&rt, &snap);
+    rt_status_fill(&rt, &snap, 0, &st);
+    if (rt.dds != NULL) {
+        rt_dds_stop(rt.dds, &st, 2.0);
+    }
+    driver->close(rt.io);
+
+    printf("summary: %llu cycles, %llu overruns, max tracking error %.3f mm, min pA %.2f bar, min pB %.2f bar,\n"
+           "         latency p99.9 %.1f us, max %.1f us, exec max %.1f us, final state %s%s%s\n",
+           (unsigned long long)rt.cycles, (unsigned long long)rt.overruns, rt.max_abs_error_m * 1e3,
+           rt.min_pA_Pa / 1e5, rt.min_pB_Pa / 1e5, st.latency_p999_s * 1e6, st.latency_max_s * 1e6,
+           st.exec_max_s * 1e6, svsdp_state_name(rt.out.state), st.fault_reasons[0] ? ", faults " : "",
+           st.fault_reasons);
+    if (summary_path != NULL) {
+        write_summary(summary_path, &rt, &st);
+        printf("  summary: %s\n", summary_path);
+    }
+    return rt.out.state == SVSDP_STATE_FAULT ? 3 : 0;
+}

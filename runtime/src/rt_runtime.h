@@ -1,0 +1,84 @@
+/*
+ * rt_runtime.h - the cyclic runtime: read inputs, step the controller,
+ * write outputs, on absolute deadlines (CLOCK_MONOTONIC, TIMER_ABSTIME).
+ * Everything the cycle touches is allocated before the first cycle.
+ */
+#ifndef SVSDP_RT_RUNTIME_H
+#define SVSDP_RT_RUNTIME_H
+
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdint.h>
+
+#include "rt_config.h"
+#include "rt_dds.h"
+#include "rt_io.h"
+#include "rt_program.h"
+#include "rt_stats.h"
+#include "svsdp/controller.h"
+
+/* What the cycle shows the monitor thread (a seqlock snapshot, written
+ * every cycle): for the progress lines and the status topic. */
+typedef struct {
+    uint64_t cycles, overruns;
+    double t_s, x_m, error_m, pA_Pa, pB_Pa;
+    int state;
+    unsigned faults;
+    rt_io_counters_t io;
+    uint64_t input_timeouts, commands_accepted, commands_rejected;
+    uint32_t last_command_id;
+    char last_rejection[128];
+    double max_abs_error_m, min_pA_Pa, min_pB_Pa;
+} rt_snapshot_t;
+
+typedef struct {
+    const rt_config_t *cfg;
+    const rt_io_driver_t *driver;
+    void *io;
+    rt_dds_t *dds;                      /* NULL when DDS is off */
+    svsdp_controller_params_t params;
+    svsdp_controller_state_t ctrl;
+    svsdp_controller_outputs_t out;
+    rt_inputs_t in;
+    rt_program_t program;
+    rt_histogram_t latency, exec;
+
+    int rt_active;                      /* SCHED_FIFO + mlockall + affinity as asked */
+    volatile sig_atomic_t *stop_signal; /* set by SIGINT/SIGTERM */
+
+    /* bookkeeping of the cycle */
+    uint64_t cycles, overruns, skipped_cycles;
+    int consecutive_overruns;
+    unsigned runtime_faults;            /* SVSDP_FAULT_EXTERNAL causes: stale inputs, overruns */
+    unsigned last_stale;
+    uint64_t input_timeouts;
+    uint64_t commands_accepted, commands_rejected;
+    uint32_t last_command_id;
+    char last_rejection[128];
+    double pending_setpoint_m;          /* NaN when none */
+    double max_abs_error_m, min_pA_Pa, min_pB_Pa;
+    int state_at_stop;                  /* controller state when the stop began */
+
+    /* snapshot seqlock: odd while the cycle writes */
+    atomic_uint snapshot_seq;
+    rt_snapshot_t snapshot;
+    atomic_int finished;                /* set when rt_run returns */
+} rt_runtime_t;
+
+/* Run cycles until the duration has passed or a stop signal arrived, then
+ * the controlled stop (speed reference ramped to zero, safe valve commands,
+ * DISABLE). Returns when stopped. */
+void rt_run(rt_runtime_t *rt);
+
+/* A consistent copy of the latest snapshot (any thread; retries while the
+ * cycle writes). */
+void rt_snapshot_read(rt_runtime_t *rt, rt_snapshot_t *out);
+
+/* The status record from a snapshot and the timing histograms (not for the
+ * cycle: reads the whole histogram). */
+void rt_status_fill(const rt_runtime_t *rt, const rt_snapshot_t *snap, int running, rt_status_t *st);
+
+/* Comma-separated names of the SVSDP_FAULT_* bits. */
+void rt_fault_names(unsigned faults, char *buf, size_t size);
+
+#endif

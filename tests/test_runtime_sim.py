@@ -1,0 +1,59 @@
+"""svsdp-runtime --io sim as a real process: the fig. 9 program in real time."""
+import math
+import signal
+import time
+
+import pytest
+
+from runtime_util import run_runtime, start_runtime, stop, summary, write_config
+
+SUMMARY_KEYS = {"cycles", "overruns", "period_s", "latency_p50_s", "latency_p99_s", "latency_p999_s",
+                "latency_max_s", "exec_max_s", "rt_active", "max_abs_tracking_error_m", "min_pA_Pa",
+                "min_pB_Pa", "final_state", "fault_reasons"}
+
+
+def test_sim_runs_the_program_and_tracks(tmp_path):
+    """Six seconds of the fig. 9 program: pressurizing, then the first move.
+    Criterion: the fig. 9 one (max tracking error <= 0.5 mm); exit 0."""
+    cfg = write_config(tmp_path, {("dds", "enabled"): False})
+    out = tmp_path / "summary.json"
+    proc = run_runtime(["--config", str(cfg), "--io", "sim", "--duration", "6", "--summary", str(out)])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    info = summary(out)
+    assert SUMMARY_KEYS <= set(info)
+    assert info["period_s"] == pytest.approx(1e-3)
+    assert 5900 <= info["cycles"] <= 6400          # 6 s plus the controlled stop
+    assert info["state_at_stop"] == "TRACKING" and info["final_state"] == "DISABLED"
+    assert info["fault_reasons"] == []
+    assert 0 < info["max_abs_tracking_error_m"] <= 0.5e-3
+    assert info["min_pA_Pa"] > 5e5 and info["min_pB_Pa"] > 5e5
+    assert 0 < info["latency_p50_s"] <= info["latency_p99_s"] <= info["latency_p999_s"] <= info["latency_max_s"]
+    assert info["exec_max_s"] < info["period_s"]
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("t ")]
+    assert len(lines) >= 5                           # one progress line per second
+    assert "bar" in lines[-1] and "mm" in lines[-1]
+    assert "summary:" in proc.stdout and "latency p99.9" in proc.stdout
+
+
+def test_sigterm_gives_a_controlled_stop(tmp_path):
+    cfg = write_config(tmp_path, {("dds", "enabled"): False, ("cycle", "duration"): 0.0})
+    out = tmp_path / "summary.json"
+    proc = start_runtime(["--config", str(cfg), "--io", "sim", "--summary", str(out)])
+    time.sleep(3.0)
+    code, stdout, stderr = stop(proc, signal.SIGTERM)
+    assert code == 0, stdout + stderr
+    info = summary(out)
+    assert info["state_at_stop"] in ("PRESSURIZING", "READY", "TRACKING")
+    assert info["final_state"] == "DISABLED"
+    assert 2500 < info["cycles"] < 4500
+
+
+def test_bad_duration_is_a_usage_error():
+    proc = run_runtime(["--duration", "-1"])
+    assert proc.returncode == 2 and "--duration" in proc.stderr and "expected" in proc.stderr
+
+
+def test_unknown_io_is_a_usage_error(tmp_path):
+    cfg = write_config(tmp_path, {("dds", "enabled"): False})
+    proc = run_runtime(["--config", str(cfg), "--io", "carrier-pigeon"])
+    assert proc.returncode == 2 and "carrier-pigeon" in proc.stderr and "expected" in proc.stderr
