@@ -187,6 +187,7 @@ $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsd
 bench: all $(BUILD)/bench/controller_replay lib-arm
 	$(PY) bench/bench_plant.py
 	$(PY) bench/bench_controller.py
+	$(PY) bench/bench_runtime.py
 
 clean:
 	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__

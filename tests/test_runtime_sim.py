@@ -57,3 +57,19 @@ def test_unknown_io_is_a_usage_error(tmp_path):
     cfg = write_config(tmp_path, {("dds", "enabled"): False})
     proc = run_runtime(["--config", str(cfg), "--io", "carrier-pigeon"])
     assert proc.returncode == 2 and "carrier-pigeon" in proc.stderr and "expected" in proc.stderr
+
+
+def test_refused_realtime_is_reported_and_fatal_when_required(tmp_path):
+    """A CPU that does not exist: the thread cannot be pinned. The runtime runs
+    without (rt_active false, said on stderr and in the summary), and exits 2
+    when realtime.required is true."""
+    cfg = write_config(tmp_path, {("dds", "enabled"): False, ("realtime", "cpu"): 999})
+    out = tmp_path / "summary.json"
+    proc = run_runtime(["--config", str(cfg), "--duration", "0.3", "--summary", str(out)])
+    assert proc.returncode == 0, proc.stderr
+    assert "rt_active: false" in proc.stderr and "CPU 999" in proc.stderr
+    assert summary(out)["rt_active"] is False
+    strict = write_config(tmp_path, {("dds", "enabled"): False, ("realtime", "cpu"): 999,
+                                     ("realtime", "required"): True}, name="strict.yaml")
+    proc = run_runtime(["--config", str(strict), "--duration", "0.3"])
+    assert proc.returncode == 2 and "realtime.required" in proc.stderr and str(strict) in proc.stderr

@@ -215,9 +215,10 @@ int main(int argc, char **argv) {
 
     pthread_t thread;
     int err_thread = pthread_create(&thread, &attr, cycle_thread, &rt);
-    if (err_thread == EPERM && (cfg.sched_priority > 0 || cfg.cpu >= 0)) {
-        snprintf(why + strlen(why), sizeof why - strlen(why), "SCHED_FIFO priority %d: %s; ",
-                 cfg.sched_priority, strerror(err_thread));
+    if (err_thread != 0 && (cfg.sched_priority > 0 || cfg.cpu >= 0)) {
+        /* the system refused the priority or the CPU: run without, and say so */
+        snprintf(why + strlen(why), sizeof why - strlen(why), "SCHED_FIFO priority %d / CPU %d: %s; ",
+                 cfg.sched_priority, cfg.cpu, strerror(err_thread));
         rt.rt_active = 0;
         pthread_attr_destroy(&attr);
         pthread_attr_init(&attr);
