@@ -153,8 +153,18 @@ runtime: deps $(RUNTIME_BIN)
 
 # Runtime test programs: C unit tests (cmocka) and the helpers the pytest
 # suites start as processes.
-RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan
-RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo
+RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan $(BUILD)/tests/test_slcan
+RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo $(BUILD)/tests/slcan_loop
+CAN_SRC := runtime/src/rt_io_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c runtime/src/rt_socketcan.c
+
+$(BUILD)/tests/test_slcan: runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_dbc.c \
+	  -lcmocka -lm -pthread -o $@
+
+$(BUILD)/tests/slcan_loop: runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c -lm -o $@
 
 $(BUILD)/tests/test_spsc: runtime/tests/test_spsc.c runtime/src/rt_spsc.h
 	@mkdir -p $(dir $@)

@@ -120,7 +120,9 @@ static rt_can_rx_result_t decode_position(rt_can_map_t *m, const rt_can_frame_t 
 rt_can_rx_result_t rt_can_decode_frame(rt_can_map_t *m, const rt_can_frame_t *f, int64_t now_ns,
                                        rt_inputs_t *in, rt_io_counters_t *c)
 {
-    if ((f->id & (RT_CAN_EFF_FLAG | RT_CAN_RTR_FLAG)) != 0 || f->dlc > RT_CAN_MAX_DLEN)
+    /* the DBC has standard data frames only; each decoder wants its exact
+     * length before it unpacks (so a dlc above 8 is a wrong DLC) */
+    if ((f->id & (RT_CAN_EFF_FLAG | RT_CAN_RTR_FLAG)) != 0)
         return reject(RT_CAN_RX_UNKNOWN_ID, c);
     switch (f->id) {
     case SVSDP_DBC_DRIVE_FEEDBACK_FRAME_ID:

@@ -18,6 +18,11 @@ enum { COMMAND_KINDS = 7, REQUEST_MOVE = 3, REQUEST_DISABLE = 2 };
 /* Causes of SVSDP_FAULT_EXTERNAL that the runtime adds to the fault names. */
 enum { RUNTIME_FAULT_STALE = 1, RUNTIME_FAULT_OVERRUN = 2 };
 
+/* An input that has never arrived is stale from the start; it becomes a
+ * fault once it has arrived and then stopped, or when it has not arrived
+ * within this time after start-up (a rig that is still booting). */
+#define STARTUP_GRACE_S 1.0
+
 static int64_t now_ns(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -183,12 +188,23 @@ void rt_run(rt_runtime_t *rt) {
 
         /* read */
         rt->driver->read_inputs(rt->io, wake_ns, &rt->in);
-        if (rt->in.stale & ~rt->last_stale) {
+        rt->seen_fresh |= ~rt->in.stale & (unsigned)(RT_STALE_DRIVE | RT_STALE_PRESSURES | RT_STALE_POSITION);
+        const unsigned stale_fault = rt->in.stale & (t_s >= STARTUP_GRACE_S ? ~0u : rt->seen_fresh);
+        if (stale_fault & ~rt->last_stale) {
             rt->input_timeouts++;
         }
-        rt->last_stale = rt->in.stale;
-        if (rt->in.stale) {
+        rt->last_stale = stale_fault;
+        /* the reasons stay shown while the controller's fault is latched */
+        if (rt->out.faults == 0u && rt->out.state != SVSDP_STATE_FAULT) {
+            rt->runtime_faults = 0u;
+        }
+        if (stale_fault) {
             rt->runtime_faults |= RUNTIME_FAULT_STALE;
+        }
+        const int overrun_fault = cfg->overrun_policy == RT_OVERRUN_FAULT &&
+                                  rt->consecutive_overruns >= cfg->overrun_fault_count;
+        if (overrun_fault) {
+            rt->runtime_faults |= RUNTIME_FAULT_OVERRUN;
         }
 
         /* this cycle's request: a DDS command first, then a setpoint, then the program */
@@ -240,7 +256,8 @@ void rt_run(rt_runtime_t *rt) {
         cin.pB_Pa = rt->in.pB_Pa;
         cin.wm_radps = rt->in.wm_radps;
         cin.dt_s = cfg->period_s;
-        cin.external_faults = rt->runtime_faults ? (unsigned)SVSDP_FAULT_EXTERNAL : 0u;
+        /* the condition as it is now: the supervisor latches it */
+        cin.external_faults = (stale_fault || overrun_fault) ? (unsigned)SVSDP_FAULT_EXTERNAL : 0u;
         svsdp_controller_step(&rt->params, &rt->ctrl, &cin, &rt->out);
         if (have_cmd) {
             if (rt->out.refusal != SVSDP_REFUSAL_NONE) {
@@ -292,9 +309,6 @@ void rt_run(rt_runtime_t *rt) {
         if (done_ns > next_ns) {
             rt->overruns++;
             rt->consecutive_overruns++;
-            if (cfg->overrun_policy == RT_OVERRUN_FAULT && rt->consecutive_overruns >= cfg->overrun_fault_count) {
-                rt->runtime_faults |= RUNTIME_FAULT_OVERRUN;
-            }
             /* skip the missed cycles, keeping the phase */
             const int64_t missed = (done_ns - next_ns) / period_ns + 1;
             next_ns += missed * period_ns;

@@ -49,8 +49,10 @@ typedef struct {
     /* bookkeeping of the cycle */
     uint64_t cycles, overruns, skipped_cycles;
     int consecutive_overruns;
-    unsigned runtime_faults;            /* SVSDP_FAULT_EXTERNAL causes: stale inputs, overruns */
+    unsigned runtime_faults;            /* causes of SVSDP_FAULT_EXTERNAL shown in the status (stale
+                                           inputs, overruns), kept while the controller's fault is latched */
     unsigned last_stale;
+    unsigned seen_fresh;                /* RT_STALE_* bits of inputs that have arrived at least once */
     uint64_t input_timeouts;
     uint64_t commands_accepted, commands_rejected;
     uint32_t last_command_id;

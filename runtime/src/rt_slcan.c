@@ -7,7 +7,6 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <limits.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -146,7 +145,7 @@ int rt_slcan_bitrate_command(int bitrate_bps, char cmd[3])
 {
     static const struct { int bps; char code; } table[] = {
         {10000, '0'}, {20000, '1'}, {50000, '2'}, {100000, '3'}, {125000, '4'},
-        {250000, '5'}, {500000, '6'}, {1000000, '8'},
+        {250000, '5'}, {500000, '6'}, {800000, '7'}, {1000000, '8'},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++) {
         if (table[i].bps == bitrate_bps) {
@@ -324,7 +323,7 @@ int rt_slcan_open(rt_slcan_t *s, const char *device, int bitrate_bps, char *err,
     if (rt_slcan_bitrate_command(bitrate_bps, bitrate_cmd) != 0) {
         snprintf(err, err_size,
                  "slcan: CAN bitrate %d bit/s not supported (S0..S8: 10000, 20000, 50000, 100000, "
-                 "125000, 250000, 500000, 1000000; S7 is 800k on Lawicel, 750k on CANable: refused)",
+                 "125000, 250000, 500000, 800000, 1000000)",
                  bitrate_bps);
         return -1;
     }

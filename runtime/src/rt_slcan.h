@@ -5,7 +5,8 @@
  * Lines end with '\r' ('\n' is accepted as well). The runtime sends
  *   C          close the channel (at open and at close)
  *   Sn         bitrate: S0 10k, S1 20k, S2 50k, S3 100k, S4 125k, S5 250k,
- *              S6 500k, S8 1M (S7 is 800k on Lawicel, 750k on CANable: refused)
+ *              S6 500k, S7 800k, S8 1M (Lawicel's table; the original CANable
+ *              firmware runs S7 at 750k, CANable's S9 83.3k is not offered)
  *   O          open the channel
  *   tiiildd..  a standard data frame: 3 hex digits ID, DLC digit 0..8, data hex
  * and understands from the adapter
@@ -99,7 +100,8 @@ typedef struct {
  * Blocks up to ~0.2 s. 0, or -1 with a message in err. */
 int rt_slcan_open(rt_slcan_t *s, const char *device, int bitrate_bps, char *err, size_t err_size);
 
-/* Send C (non-blocking, best effort), discard unsent output, close. */
+/* Send C (non-blocking, best effort), wait up to 50 ms for the output to
+ * drain (discarded after that: close() could wait long), close. */
 void rt_slcan_close(rt_slcan_t *s);
 
 /* Non-blocking: read what arrived (at most max_bytes this call) and feed it. */

@@ -371,14 +371,13 @@ static void test_bitrate_commands(void **state)
     char cmd[3];
     static const struct { int bps; const char *cmd; } ok[] = {
         {10000, "S0"}, {20000, "S1"}, {50000, "S2"}, {100000, "S3"}, {125000, "S4"},
-        {250000, "S5"}, {500000, "S6"}, {1000000, "S8"},
+        {250000, "S5"}, {500000, "S6"}, {800000, "S7"}, {1000000, "S8"},
     };
     for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
         assert_int_equal(rt_slcan_bitrate_command(ok[i].bps, cmd), 0);
         assert_string_equal(cmd, ok[i].cmd);
     }
     assert_int_equal(rt_slcan_bitrate_command(750000, cmd), -1);
-    assert_int_equal(rt_slcan_bitrate_command(800000, cmd), -1);
     assert_int_equal(rt_slcan_bitrate_command(83300, cmd), -1);
     assert_int_equal(rt_slcan_bitrate_command(0, cmd), -1);
     assert_int_equal(rt_slcan_bitrate_command(-1, cmd), -1);
@@ -615,6 +614,10 @@ static void test_rejected_frames_never_change_inputs(void **state)
         assert_int_equal(rt_can_decode_frame(&m, &f, 1 * MS, &in, &c), RT_CAN_RX_WRONG_DLC);
     }
     assert_int_equal(c.wrong_dlc, 11);
+    f = frame(0x180, 5, d8);
+    f.dlc = 9;                                  /* not from our transports, but never read beyond 8 */
+    assert_int_equal(rt_can_decode_frame(&m, &f, 1 * MS, &in, &c), RT_CAN_RX_WRONG_DLC);
+    assert_int_equal(c.wrong_dlc, 12);
 
     /* out of range: raw values just outside the DBC's min/max */
     f = position_raw(1000001);
@@ -650,7 +653,7 @@ static void test_rejected_frames_never_change_inputs(void **state)
     f = frame(0x300, 8, d8);
     assert_int_equal(rt_can_decode_frame(&m, &f, 1 * MS, &in, &c), RT_CAN_RX_NOT_INPUT);
     assert_int_equal(m.not_input, 2);
-    assert_int_equal(c.unknown_id + c.wrong_dlc + c.out_of_range, 10 + 11 + 7);
+    assert_int_equal(c.unknown_id + c.wrong_dlc + c.out_of_range, 10 + 12 + 7);
     in.stale = before.stale;
     assert_memory_equal(&in, &before, sizeof in);
 }
@@ -965,9 +968,9 @@ static void test_driver_over_pty(void **state)
     void *ctx = NULL;
     char err[256];
     assert_string_equal(rt_io_slcan.name, "slcan");
-    cfg.can_bitrate_bps = 800000;
+    cfg.can_bitrate_bps = 750000;
     assert_int_equal(rt_io_slcan.open(&ctx, &cfg, p.slave, err, sizeof err), -1);
-    assert_non_null(strstr(err, "800000"));
+    assert_non_null(strstr(err, "750000"));
     assert_null(ctx);
     cfg.period_s = 0.0;
     cfg.can_bitrate_bps = 1000000;
