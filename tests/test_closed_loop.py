@@ -1,43 +1,31 @@
-"""The closed loop meets the paper: fig. 9 tracking and fig. 7 level control."""
+"""The closed loop meets the paper: fig. 9 tracking and fig. 7 level control.
+
+On the svsdp pytest plugin (svsdp.pytest_plugin: `svsdp_run` applies
+--svsdp-plant, --svsdp-controller and --svsdp-set) and its criteria."""
 import numpy as np
 import pytest
 
-from svsdp.controller import STATES
-from svsdp.run import run_scenario
-
-TRACKING, READY = STATES.index("TRACKING"), STATES.index("READY")
-
-
-def move_segments(ctrl):
-    """(start, end) row indices of each move: the velocity reference is not 0."""
-    moving = (ctrl["v_ref_mps"] != 0.0).astype(int)
-    edges = np.flatnonzero(np.diff(moving)) + 1
-    starts = [i for i in edges if moving[i]]
-    ends = [i for i in edges if not moving[i]]
-    return list(zip(starts, ends))
+from svsdp.criteria import (assert_completed, assert_pressure_floor, assert_tracking_error,
+                            assert_valve_flows_nonnegative, move_segments)
 
 
 def check_fig9(run, max_error_m=0.5e-3):
-    log, ctrl, info = run.result["log"], run.result["controller"], run.summary
-    t = log["t_s"]
-    assert info["sequence_done"] and info["final_state"] == "READY" and not info["faults"]
-    assert not info["nan_detected"]
-    assert info["max_abs_tracking_error_m"] <= max_error_m, info["max_abs_tracking_error_m"]
-    assert info["min_valve_flow_ref_m3ps"] >= 0.0
-    segments = move_segments(ctrl)
+    """fig. 9: the sequence done in READY without faults or NaN; tracking
+    error at most 0.5 mm over the enabled states; both valve flow references
+    >= 0; in each of the three moves the lower chamber above 5 bar, and at or
+    above 25 bar from 0.5 s after the move start."""
+    assert_completed(run, final_state="READY")
+    assert_tracking_error(run, max_error_m)
+    assert_valve_flows_nonnegative(run)
+    segments = move_segments(run)
     assert len(segments) == 3
-    lower = np.minimum(log["pA_Pa"], log["pB_Pa"])
-    for start, end in segments:
-        during = slice(start, end)
-        assert lower[during].min() > 5e5, (t[start], lower[during].min())
-        late = (t >= t[start] + 0.5) & (np.arange(len(t)) < end)
-        assert lower[late].min() >= 25e5, (t[start], lower[late].min())
+    assert_pressure_floor(run, 25e5, settle_s=0.5, move_floor_Pa=5e5)
     return segments
 
 
 @pytest.fixture(scope="module")
-def fig9():
-    return run_scenario("fig9-tracking")
+def fig9(svsdp_run):
+    return svsdp_run("fig9-tracking")
 
 
 def test_fig9_tracks_within_half_a_millimetre(fig9):
@@ -52,13 +40,12 @@ def test_fig9_tracks_within_half_a_millimetre(fig9):
 
 
 @pytest.mark.parametrize("scale", [0.8, 1.2])
-def test_fig9_with_friction_estimate_off_by_20_percent(scale):
-    run = run_scenario("fig9-tracking", {"controller": {"estimates.friction_scale": scale}})
-    check_fig9(run)
+def test_fig9_with_friction_estimate_off_by_20_percent(svsdp_run, scale):
+    check_fig9(svsdp_run("fig9-tracking", set=[f"controller.estimates.friction_scale={scale}"]))
 
 
-def test_fig9_float_build():
-    check_fig9(run_scenario("fig9-tracking", real="float"))
+def test_fig9_float_build(svsdp_run):
+    check_fig9(svsdp_run("fig9-tracking", real="float"))
 
 
 def test_fig9_valves_bleed_both_chambers_while_moving(fig9):
@@ -71,8 +58,8 @@ def test_fig9_valves_bleed_both_chambers_while_moving(fig9):
     assert moving.sum() > 1000
 
 
-def test_fig7_level_control_holds_pset_after_first_reached():
-    run = run_scenario("fig7-level-control")
+def test_fig7_level_control_holds_pset_after_first_reached(svsdp_run):
+    run = svsdp_run("fig7-level-control")
     log, ctrl, info = run.result["log"], run.result["controller"], run.summary
     pset = info["pset_Pa"]
     t = log["t_s"]
@@ -85,9 +72,11 @@ def test_fig7_level_control_holds_pset_after_first_reached():
     for ts in steps:
         transient |= (t >= ts) & (t < ts + 0.35)
     held = (t >= first) & ~transient
-    assert lower[held].min() >= 0.9 * pset, lower[held].min()
+    # once first reached, outside 0.35 s after each QL step: at least 0.9 pset
+    assert_pressure_floor(run, 0.9 * pset, where=held)
     # settled before each step: the lower chamber sits at pset
     for ts in steps[1:]:
         window = (t >= ts - 0.2) & (t < ts)
         assert np.mean(lower[window]) == pytest.approx(pset, rel=0.06)
-    assert info["min_valve_flow_ref_m3ps"] >= 0.0 and not info["nan_detected"]
+    assert_valve_flows_nonnegative(run, states=None)
+    assert not info["nan_detected"]

@@ -8,7 +8,6 @@ periods instead of 3 (the 1 ms period itself is kept: the load-pressure loop
 needs it). Tracking criterion: at most 1 mm (fig. 9 asks 0.5 mm of the
 in-process loop; the bench adds the Python peer's jitter to the loop)."""
 import math
-import threading
 import time
 
 import pytest
@@ -17,8 +16,7 @@ from runtime_util import CONFIGS, domain_id, start_runtime, stop, summary, write
 from svsdp.can_bench import CanBench, open_pty_pair
 from svsdp.dds_client import RuntimeClient
 from svsdp.plant import Plant, load_params
-
-PERIOD_S = 1e-3
+from svsdp.testing import DriveAndSensors
 
 
 def wait_state(client, name, timeout_s):
@@ -29,36 +27,6 @@ def wait_state(client, name, timeout_s):
         last = client.latest_status()
         raise AssertionError(f"no {name} within {timeout_s} s; last status: "
                              f"{last.state_name if last else None} {last.fault_reasons if last else ''}") from None
-
-
-class DriveAndSensors(threading.Thread):
-    """The rig: one plant period per DriveCommand frame, then the sensor
-    frames. `feedback = False` stops the sensor frames (a broken sensor bus)."""
-
-    def __init__(self, bench: CanBench, plant: Plant):
-        super().__init__(daemon=True)
-        self.bench, self.plant = bench, plant
-        self.feedback = True
-        self.running = True
-        self.steps = 0
-        self.last_command = None
-        self.substeps = int(round(PERIOD_S / plant.dt_s))
-
-    def run(self):
-        bench, plant = self.bench, self.plant
-        seen = bench.counts["DriveCommand"]
-        while self.running:
-            bench.drain(timeout_s=0.002)
-            while bench.counts["DriveCommand"] > seen:
-                seen += 1
-                cmd = bench.command()
-                self.last_command = cmd
-                wm = cmd["wm_ref_radps"] if cmd["enable"] else 0.0
-                plant.advance(wm, cmd["valve_a_cmd"], cmd["valve_b_cmd"], 0.0, self.substeps)
-                self.steps += 1
-            if self.feedback:
-                s = bench.state_of(plant)
-                bench.send_feedback(s["x_m"], s["pA_Pa"], s["pB_Pa"], s["wm_radps"], s["torque_Nm"], 0)
 
 
 @pytest.fixture

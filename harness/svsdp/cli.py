@@ -20,7 +20,7 @@ def cmd_simulate(args) -> int:
     from .run import run_scenario
 
     run = run_scenario(args.scenario, parse_overrides(args.set), plant_yaml=args.plant,
-                       controller_yaml=args.controller, real=args.real)
+                       controller_yaml=args.controller, real=args.real, progress=not args.quiet)
     sc, result, info = run.scenario, run.result, run.summary
     if args.summary:
         pathlib.Path(args.summary).write_text(json.dumps(info, indent=2) + "\n")
@@ -130,7 +130,7 @@ def cmd_margins(args) -> int:
     plant, ctrl = _plant_and_controller(args)
     pressures = args.p0 or [4.0e5, 30.0e5, 100.0e5]
     table = margin_table(plant, ctrl, np.linspace(args.x_range[0], args.x_range[1], args.n), pressures,
-                         args.delay, args.direction)
+                         args.delay, args.direction, progress=not args.quiet)
     _write_json(args.json, table)
     if args.plot:
         from .linear_plots import margins_figure
@@ -149,6 +149,7 @@ def cmd_margins(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="svsdp", description=__doc__)
     parser.add_argument("--plant", help="plant parameter YAML (default configs/plant.yaml)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars (for scripts)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="run a scenario of configs/scenarios")

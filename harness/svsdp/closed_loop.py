@@ -43,8 +43,11 @@ class Sequencer:
         return None
 
 
-def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller) -> dict:
-    """Simulate a closed-loop scenario; logs every control period."""
+def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, progress: bool = False) -> dict:
+    """Simulate a closed-loop scenario; logs every control period. progress:
+    a progress bar on stderr (svsdp.progress) when the run takes over a second."""
+    from .progress import progress as progress_bar
+
     period = scenario.control_period_s
     substeps = int(round(period / plant.dt_s))
     if substeps < 1 or abs(substeps * plant.dt_s - period) > 1e-12:
@@ -59,22 +62,26 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller) ->
     sequencer = Sequencer(scenario.sequence)
     refusals, requests = [], []
     state = 0
+    chunk = max(1, n // 100)   # the bar moves in 1 % steps: no cost per cycle
     start = time.perf_counter()
-    for k in range(n):
-        t_s = k * period
-        meas = plant.state.out
-        request = sequencer.next_request(t_s, state)
-        name, target = request if request else ("none", math.nan)
-        out = controller.step(meas.x_m, meas.pA_Pa, meas.pB_Pa, meas.wm_radps, period, name, target)
-        if request:
-            requests.append({"t_s": t_s, "request": name, "target_m": target})
-        if request and out.refusal != 0:
-            refusals.append({"t_s": t_s, "request": name, "refusal": int(out.refusal)})
-        state = out.state
-        # one row per cycle: the measurement and what the controller made of it
-        plant_log[k] = to_record(plant_ffi, meas, OUTPUT_DTYPE)
-        ctrl_log[k] = to_record(controller.ffi, out, ctrl_dtype)
-        plant.advance(out.wm_ref_radps, out.valve_a_cmd, out.valve_b_cmd, float(load[k]), substeps)
+    with progress_bar(n, f"simulate {scenario.name}", quiet=not progress, unit="cycle") as bar:
+        for k in range(n):
+            if k % chunk == 0 and k:
+                bar.update(chunk)
+            t_s = k * period
+            meas = plant.state.out
+            request = sequencer.next_request(t_s, state)
+            name, target = request if request else ("none", math.nan)
+            out = controller.step(meas.x_m, meas.pA_Pa, meas.pB_Pa, meas.wm_radps, period, name, target)
+            if request:
+                requests.append({"t_s": t_s, "request": name, "target_m": target})
+            if request and out.refusal != 0:
+                refusals.append({"t_s": t_s, "request": name, "refusal": int(out.refusal)})
+            state = out.state
+            # one row per cycle: the measurement and what the controller made of it
+            plant_log[k] = to_record(plant_ffi, meas, OUTPUT_DTYPE)
+            ctrl_log[k] = to_record(controller.ffi, out, ctrl_dtype)
+            plant.advance(out.wm_ref_radps, out.valve_a_cmd, out.valve_b_cmd, float(load[k]), substeps)
     wall = time.perf_counter() - start
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(plant.state.cavitation_events), "refusals": refusals,

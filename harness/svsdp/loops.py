@@ -145,9 +145,17 @@ def loop_report(plant: Plant, ctrl, x_m: float, p0_Pa: float, loop: str, delay_s
 
 
 def margin_table(plant: Plant, ctrl, positions_m, pressures_Pa, delay_s: float = DEFAULT_DELAY_S,
-                 direction: int = 1) -> dict:
-    """Both loops at every (position, pressure)."""
-    rows = [loop_report(plant, ctrl, round(float(x), 9), float(p), loop, delay_s, direction)
-            for p in pressures_Pa for loop in ("motion", "level") for x in positions_m]
+                 direction: int = 1, progress: bool = False) -> dict:
+    """Both loops at every (position, pressure). progress: a progress bar on
+    stderr (svsdp.progress) when the table takes over a second."""
+    from .progress import progress as progress_bar
+
+    points = [(round(float(x), 9), float(p), loop)
+              for p in pressures_Pa for loop in ("motion", "level") for x in positions_m]
+    rows = []
+    with progress_bar(len(points), "margins", quiet=not progress, unit="point") as bar:
+        for x, p, loop in points:
+            rows.append(loop_report(plant, ctrl, x, p, loop, delay_s, direction))
+            bar.update(1)
     return {"delay_s": delay_s, "pade_order": PADE_ORDER, "direction": direction, "other_loop_closed": True,
             "loops": rows}

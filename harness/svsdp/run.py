@@ -20,9 +20,10 @@ class Run:
 
 
 def run_scenario(name_or_path: str, overrides: dict | None = None, plant_yaml=None, controller_yaml=None,
-                 real: str = "double") -> Run:
+                 real: str = "double", progress: bool = False) -> Run:
     """Load and simulate a scenario; overrides as config.parse_overrides gives
-    them ({"plant": {...}, "controller": {...}, "scenario": {...}})."""
+    them ({"plant": {...}, "controller": {...}, "scenario": {...}}); progress:
+    a progress bar on stderr for a closed-loop run over a second."""
     from .closed_loop import level_summary, run_closed_loop, run_level_only, summary as closed_summary
     from .simulate import run_open_loop, summary as open_summary
 
@@ -43,7 +44,7 @@ def run_scenario(name_or_path: str, overrides: dict | None = None, plant_yaml=No
     if sc.mode == "level-only":
         result = run_level_only(sc, plant, ctrl)
         return Run(sc, result, level_summary(sc, result, values["design.pset"]), plant_params, values)
-    result = run_closed_loop(sc, plant, ctrl)
+    result = run_closed_loop(sc, plant, ctrl, progress=progress)
     info = closed_summary(sc, result)
     info["design"] = ctrl.report
     return Run(sc, result, info, plant_params, values)
