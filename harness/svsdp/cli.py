@@ -207,6 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="controller delay as a 2nd-order Pade approximant [s] (default 1 ms; 0: none)")
     common(mar)
     mar.set_defaults(func=cmd_margins)
+    # engineering tools, each registering its own subcommands
+    from . import cli_ident, cli_identify_plant, cli_record
+    cli_ident.register(sub)           # excite, identify drive (creates `identify`)
+    cli_identify_plant.register(sub)  # identify plant (adds to `identify`)
+    cli_record.register(sub)          # record, report
     return parser
 
 

@@ -41,7 +41,8 @@ def param_table() -> list[dict]:
 def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict[str, float | list[float]]:
     """Read a plant YAML against the parameter table (units and status
     checked); overrides {dotted.key: value} replace values first."""
-    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
+    from .plant_include import merged_document  # `include:` fragments (identification results)
+    doc = config.apply_overrides(merged_document(path), overrides or {}, path)
     table = {row["name"]: row for row in param_table()}
     values: dict[str, float | list[float]] = {}
     for key, node in config.iter_quantities(doc):
