@@ -7,7 +7,6 @@ import subprocess
 import sys
 import tempfile
 
-import numpy as np
 
 from svsdp.run import run_scenario
 

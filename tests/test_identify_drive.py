@@ -111,7 +111,6 @@ def test_prbs_spectrum_is_what_the_header_says(tmp_path):
     assert np.allclose(data[:, 0], np.arange(len(data)) * DT) and len(data) == h["samples"] == 8000
     assert set(np.unique(data[:, 1])) == {8.0, 12.0}
     clock = h["clock_samples"]
-    tc = clock * DT
 
     def hold(f, m):                                           # power envelope of an m-sample hold
         x = np.pi * np.asarray(f) * DT

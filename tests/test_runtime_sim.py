@@ -1,5 +1,4 @@
 """svsdp-runtime --io sim as a real process: the fig. 9 program in real time."""
-import math
 import signal
 import time
 

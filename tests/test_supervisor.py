@@ -156,7 +156,7 @@ class Drive:
     def settle(self, max_cycles=5000):
         """Step until the trajectory (a move or a stop) is at rest."""
         for _ in range(max_cycles):
-            out = self.step()
+            self.step()
             if not self.traj_moving():
                 return self.run(3)
         raise AssertionError("the trajectory did not come to rest")
