@@ -263,7 +263,7 @@ def _write_csv(path, t, u, y, extra_header="# drive test\n"):
 
 def test_cli_excite_then_identify_end_to_end(tmp_path, prbs_signal):
     exc = tmp_path / "prbs.csv"
-    run = [sys.executable, "-m", "svsdp.cli_ident"]
+    run = [sys.executable, "-m", "svsdp.cli"]
     proc = subprocess.run(run + ["excite", "--kind", "prbs", "--duration", "4", "--amplitude", "5", "--dt", str(DT),
                                  "--seed", "2", "--f-max", "250", "--out", str(exc)],
                           capture_output=True, text=True, timeout=120)
@@ -458,7 +458,7 @@ def test_mcap_without_the_channels_names_the_missing_ones(tmp_path, prbs_signal)
 
 def test_cli_exits_2_with_the_message(tmp_path):
     path = _csv(tmp_path, "t_s,u\n" + "0,1\n" * 3)
-    proc = subprocess.run([sys.executable, "-m", "svsdp.cli_ident", "identify", "drive", "--input", str(path),
+    proc = subprocess.run([sys.executable, "-m", "svsdp.cli", "identify", "drive", "--input", str(path),
                            "--json", str(tmp_path / "r.json")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "line 1" in proc.stderr and "missing column(s) y" in proc.stderr

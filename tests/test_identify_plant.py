@@ -13,7 +13,7 @@ from mcap.writer import Writer
 from svsdp import identify_plant as ip
 from svsdp import plant_include, scenario
 from svsdp.cli_identify_plant import add_plant_parser, identify_subparsers, register
-from svsdp.cli_identify_plant import main as identify_main
+from svsdp.cli import main as svsdp_main
 from svsdp.config import ConfigError
 from svsdp.mcap_log import write_run
 from svsdp.plant import Plant, load_params
@@ -61,7 +61,7 @@ def record_path(tmp_path_factory, truth):
 def identified(record_path):
     """The command itself: report JSON and fragment."""
     out = record_path.parent
-    rc = identify_main(["plant", "--input", str(record_path), "--json", str(out / "report.json"),
+    rc = svsdp_main(["identify", "plant", "--input", str(record_path), "--json", str(out / "report.json"),
                         "--fragment", str(out / "fragment.yaml"), "--plant", str(PLANT_YAML), "--quiet"])
     assert rc == 0
     return json.loads((out / "report.json").read_text()), out / "fragment.yaml"
@@ -242,7 +242,7 @@ def test_missing_inputs_channel_is_named(truth, tmp_path, capsys):
     text = str(exc.value)
     assert "missing channel(s) /svsdp/inputs" in text and "load_force_N" in text and "wm_ref_radps" in text
     assert "/svsdp/plant (" not in text and "present: /svsdp/plant" in text
-    rc = identify_main(["plant", "--input", str(path), "--json", str(tmp_path / "r.json"), "--quiet"])
+    rc = svsdp_main(["identify", "plant", "--input", str(path), "--json", str(tmp_path / "r.json"), "--quiet"])
     assert rc == 2 and "/svsdp/inputs" in capsys.readouterr().err
     assert not (tmp_path / "r.json").exists()
 

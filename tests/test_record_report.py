@@ -49,7 +49,7 @@ def _wait_line(stream, prefix, timeout_s):
 
 @pytest.fixture(scope="module")
 def recorded_run(tmp_path_factory):
-    """The recorder (`python -m svsdp.record --until-stopped`) started first,
+    """The recorder (`svsdp record --until-stopped`) started first,
     then the runtime for RUN_S with telemetry every cycle, driven by DDS
     commands (program_autostart false). The runtime does not wait for
     readers: the first few cycles (discovery) may be published before the
@@ -62,7 +62,7 @@ def recorded_run(tmp_path_factory):
     cfg = write_config(tmp, {("dds", "telemetry_decimation"): 1, ("cycle", "duration"): RUN_S})
     cfg.write_text(cfg.read_text().replace("program_autostart: true", "program_autostart: false"))
     out, summary_path = tmp / "run.mcap", tmp / "summary.json"
-    rec = subprocess.Popen([sys.executable, "-m", "svsdp.record", "--config", str(cfg), "--out", str(out),
+    rec = subprocess.Popen([sys.executable, "-m", "svsdp.cli", "record", "--config", str(cfg), "--out", str(out),
                             "--until-stopped", "--duration", "60"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
     proc = client = None
@@ -177,7 +177,7 @@ def test_report_recomputes_the_runtime_summary(recorded_run):
 
 def test_report_cli(recorded_run):
     out = recorded_run["tmp"] / "report-cli"
-    proc = subprocess.run([sys.executable, "-m", "svsdp.report", str(recorded_run["mcap"]), "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "svsdp.cli", "report", str(recorded_run["mcap"]), "--out", str(out)],
                           capture_output=True, text=True, env=_env(), timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "max tracking error" in proc.stdout and (out / "summary.json").is_file()
@@ -220,7 +220,7 @@ def test_bad_input_names_the_missing_channels(tmp_path):
     msg = str(exc.value)
     assert "/svsdp/telemetry" in msg and "/svsdp/plant" in msg and "/svsdp/controller" in msg
     assert "/svsdp/status" in msg                      # what the file has
-    proc = subprocess.run([sys.executable, "-m", "svsdp.report", str(bad), "--out", str(tmp_path / "o")],
+    proc = subprocess.run([sys.executable, "-m", "svsdp.cli", "report", str(bad), "--out", str(tmp_path / "o")],
                           capture_output=True, text=True, env=_env(), timeout=60)
     assert proc.returncode == 2 and "/svsdp/telemetry" in proc.stderr and "Traceback" not in proc.stderr
 

@@ -2,8 +2,7 @@
 identification of the servo drive's speed loop (paper section 3).
 
 `register(subparsers)` adds both commands to the `svsdp` parser (the object
-`parser.add_subparsers()` returned); `python -m svsdp.cli_ident ...` runs
-them on their own. Each command honours `args.quiet` when the parser has it
+`parser.add_subparsers()` returned). Each command honours `args.quiet` when the parser has it
 (progress bars off); errors in the data or the request raise ValueError
 subclasses, which the caller prints and turns into exit status 2."""
 from __future__ import annotations
@@ -11,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import sys
 
 # Kept here so that building the parser does not import SciPy (svsdp.identify
 # does); the tests check that they equal svsdp.identify's.
@@ -139,23 +137,3 @@ def register(subparsers) -> None:
     drive.add_argument("--json", required=True, metavar="FILE")
     drive.add_argument("--plot", metavar="FILE.png")
     drive.set_defaults(func=cmd_identify_drive)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="svsdp", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
-    register(parser.add_subparsers(dest="command", required=True))
-    return parser
-
-
-def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except ValueError as exc:
-        print(f"svsdp: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

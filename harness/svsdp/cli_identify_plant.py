@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import sys
 
 
 def add_plant_parser(identify_subparsers) -> argparse.ArgumentParser:
@@ -101,22 +100,3 @@ def cmd_identify_plant(args) -> int:
             if target:
                 print(f"  {flag}: {target}")
     return 0 if report["success"] else 1
-
-
-def main(argv=None) -> int:
-    """`python -m svsdp.cli_identify_plant plant --input ...` until cli.py
-    wires the command."""
-    from .config import ConfigError
-
-    parser = argparse.ArgumentParser(prog="svsdp identify")
-    add_plant_parser(parser.add_subparsers(dest="target", metavar="TARGET", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except (ConfigError, ValueError) as exc:
-        print(f"svsdp: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

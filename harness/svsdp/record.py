@@ -579,18 +579,3 @@ def cmd_record(args) -> int:
     say(f"svsdp record: {stats.duration_s:.1f} s, " +
         ", ".join(f"{k} {v}" for k, v in stats.counts.items()) + gap + end + f" -> {args.out}")
     return 0
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="svsdp record", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return cmd_record(args)
-    except ValueError as exc:
-        print(f"svsdp record: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -40,7 +40,6 @@ import json
 import math
 import pathlib
 import struct
-import sys
 from typing import Optional
 
 import numpy as np
@@ -560,18 +559,3 @@ def cmd_report(args) -> int:
     for f in info["figures"] + [str(pathlib.Path(args.out) / "summary.json")]:
         print(f"  {f}")
     return 0
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="svsdp report", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return cmd_report(args)
-    except ValueError as exc:
-        print(f"svsdp report: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())
