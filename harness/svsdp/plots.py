@@ -1,4 +1,5 @@
-"""Figures in the paper's style."""
+"""Figures in the paper's style, built from one panel helper per quantity
+(shared by the simulation plots and the reports of recorded runs)."""
 from __future__ import annotations
 
 import pathlib
@@ -10,11 +11,50 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def figure():
+    """A 2 x 2 figure in the paper's layout."""
+    return plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+
+
+def lines(ax, t, series, ylabel: str, title: str) -> None:
+    """One panel: series is [(values, label, style)]; a legend when labelled."""
+    for values, label, style in series:
+        ax.plot(t, values, style, label=label)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if any(label for _v, label, _s in series):
+        ax.legend(fontsize=8)
+
+
+def position_panel(ax, t, x_ref_m, x_m, title="(a) position") -> None:
+    lines(ax, t, [(x_ref_m * 1e3, r"$x_{ref}$", "k--"), (x_m * 1e3, "$x$", "C0")], "x [mm]", title)
+
+
+def error_panel(ax, t, error_m, title="(b) tracking error (READY, TRACKING, HOLD)") -> None:
+    lines(ax, t, [(error_m * 1e3, None, "C0")], "$e_x$ [mm]", title)
+
+
+def pressure_panel(ax, t, pA_Pa, pB_Pa, title) -> None:
+    lines(ax, t, [(pA_Pa / 1e5, "$p_A$", "C0"), (pB_Pa / 1e5, "$p_B$", "C1")], "pressure [bar]", title)
+
+
+def valve_command_panel(ax, t, a, b, title="(a) valve commands") -> None:
+    lines(ax, t, [(a * 100, "$x_{AV}$", "C0"), (b * 100, "$x_{BV}$", "C1")], "valve command [%]", title)
+
+
+def load_flow_panel(ax, t, ql_m3ps, title="(c) load flow reference") -> None:
+    lines(ax, t, [(ql_m3ps * 6e4, None, "C0")], "$Q_L$ [L/min]", title)
+
+
+def velocity_label() -> str:
+    return r"$\dot{x}$ [mm/s]"
+
+
 def open_loop_figure(path: str | pathlib.Path, title: str, log: np.ndarray, inputs: np.ndarray) -> None:
     """Paper fig. 3 layout: (a) speed and valve commands, (b) pressures in
     bar, (c) position in mm, (d) velocity in mm/s."""
     t = log["t_s"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig, axes = figure()
     ax = axes[0, 0]
     ax.plot(t, inputs["wm_ref_radps"], "k--", label=r"$\omega_{m,ref}$")
     ax.plot(t, log["wm_radps"], "C0", label=r"$\omega_m$")
@@ -24,24 +64,13 @@ def open_loop_figure(path: str | pathlib.Path, title: str, log: np.ndarray, inpu
     right.step(t, 100 * inputs["valve_b_cmd"], "C2", where="post", label=r"$x_{BV}$")
     right.set_ylabel("valve command [%]")
     right.set_ylim(-5, 105)
-    lines = ax.get_legend_handles_labels()[0] + right.get_legend_handles_labels()[0]
-    ax.legend(lines, [line.get_label() for line in lines], loc="upper left", fontsize=8)
+    handles = ax.get_legend_handles_labels()[0] + right.get_legend_handles_labels()[0]
+    ax.legend(handles, [h.get_label() for h in handles], loc="upper left", fontsize=8)
     ax.set_title("(a) input sequence")
-    ax = axes[0, 1]
-    ax.plot(t, log["pA_Pa"] / 1e5, label="$p_A$")
-    ax.plot(t, log["pB_Pa"] / 1e5, label="$p_B$")
-    ax.set_ylabel("pressure [bar]")
-    ax.legend(fontsize=8)
-    ax.set_title("(b) chamber pressures")
-    ax = axes[1, 0]
-    ax.plot(t, log["x_m"] * 1e3)
-    ax.set_ylabel("x [mm]")
-    ax.set_title("(c) cylinder position")
-    ax = axes[1, 1]
-    ax.plot(t, log["xdot_mps"] * 1e3)
-    ax.set_ylabel(r"$\dot{x}$ [mm/s]")
-    ax.set_title("(d) cylinder velocity")
-    _finish(fig, axes, title, path)
+    pressure_panel(axes[0, 1], t, log["pA_Pa"], log["pB_Pa"], "(b) chamber pressures")
+    lines(axes[1, 0], t, [(log["x_m"] * 1e3, None, "C0")], "x [mm]", "(c) cylinder position")
+    lines(axes[1, 1], t, [(log["xdot_mps"] * 1e3, None, "C0")], velocity_label(), "(d) cylinder velocity")
+    finish(fig, axes, title, path)
 
 
 def tracking_figure(path: str | pathlib.Path, title: str, log: np.ndarray, ctrl: np.ndarray) -> None:
@@ -49,55 +78,31 @@ def tracking_figure(path: str | pathlib.Path, title: str, log: np.ndarray, ctrl:
     error in mm, (c) chamber pressures in bar, (d) valve flow references in
     L/min."""
     t = log["t_s"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(t, ctrl["x_ref_m"] * 1e3, "k--", label=r"$x_{ref}$")
-    axes[0, 0].plot(t, log["x_m"] * 1e3, "C0", label="$x$")
-    axes[0, 0].set_ylabel("x [mm]")
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("(a) position")
+    fig, axes = figure()
+    position_panel(axes[0, 0], t, ctrl["x_ref_m"], log["x_m"])
     # the error once the drive holds or tracks (READY, TRACKING, HOLD)
-    error = np.where((ctrl["state"] >= 2) & (ctrl["state"] <= 4), ctrl["x_ref_m"] - log["x_m"], np.nan)
-    axes[0, 1].plot(t, error * 1e3)
-    axes[0, 1].set_ylabel("$e_x$ [mm]")
-    axes[0, 1].set_title("(b) tracking error (READY, TRACKING, HOLD)")
-    axes[1, 0].plot(t, log["pA_Pa"] / 1e5, label="$p_A$")
-    axes[1, 0].plot(t, log["pB_Pa"] / 1e5, label="$p_B$")
-    axes[1, 0].set_ylabel("pressure [bar]")
-    axes[1, 0].legend(fontsize=8)
-    axes[1, 0].set_title("(c) chamber pressures")
-    axes[1, 1].plot(t, ctrl["q_av_ref_m3ps"] * 6e4, label="$Q_{AV,ref}$")
-    axes[1, 1].plot(t, ctrl["q_bv_ref_m3ps"] * 6e4, label="$Q_{BV,ref}$")
-    axes[1, 1].set_ylabel("valve flow [L/min]")
-    axes[1, 1].legend(fontsize=8)
-    axes[1, 1].set_title("(d) valve flow references")
-    _finish(fig, axes, title, path)
+    enabled = (ctrl["state"] >= 2) & (ctrl["state"] <= 4)
+    error_panel(axes[0, 1], t, np.where(enabled, ctrl["x_ref_m"] - log["x_m"], np.nan))
+    pressure_panel(axes[1, 0], t, log["pA_Pa"], log["pB_Pa"], "(c) chamber pressures")
+    lines(axes[1, 1], t, [(ctrl["q_av_ref_m3ps"] * 6e4, "$Q_{AV,ref}$", "C0"),
+                          (ctrl["q_bv_ref_m3ps"] * 6e4, "$Q_{BV,ref}$", "C1")],
+          "valve flow [L/min]", "(d) valve flow references")
+    finish(fig, axes, title, path)
 
 
 def level_figure(path: str | pathlib.Path, title: str, log: np.ndarray, ctrl: np.ndarray) -> None:
     """Paper fig. 7 layout: (a) valve commands in %, (b) pressures in bar,
     (c) load flow in L/min, (d) velocity in mm/s."""
     t = log["t_s"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(t, ctrl["valve_a_cmd"] * 100, label="$x_{AV}$")
-    axes[0, 0].plot(t, ctrl["valve_b_cmd"] * 100, label="$x_{BV}$")
-    axes[0, 0].set_ylabel("valve command [%]")
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("(a) valve commands")
-    axes[0, 1].plot(t, log["pA_Pa"] / 1e5, label="$p_A$")
-    axes[0, 1].plot(t, log["pB_Pa"] / 1e5, label="$p_B$")
-    axes[0, 1].set_ylabel("pressure [bar]")
-    axes[0, 1].legend(fontsize=8)
-    axes[0, 1].set_title("(b) chamber pressures")
-    axes[1, 0].plot(t, ctrl["ql_m3ps"] * 6e4)
-    axes[1, 0].set_ylabel("$Q_L$ [L/min]")
-    axes[1, 0].set_title("(c) load flow reference")
-    axes[1, 1].plot(t, log["xdot_mps"] * 1e3)
-    axes[1, 1].set_ylabel(r"$\dot{x}$ [mm/s]")
-    axes[1, 1].set_title("(d) cylinder velocity")
-    _finish(fig, axes, title, path)
+    fig, axes = figure()
+    valve_command_panel(axes[0, 0], t, ctrl["valve_a_cmd"], ctrl["valve_b_cmd"])
+    pressure_panel(axes[0, 1], t, log["pA_Pa"], log["pB_Pa"], "(b) chamber pressures")
+    load_flow_panel(axes[1, 0], t, ctrl["ql_m3ps"])
+    lines(axes[1, 1], t, [(log["xdot_mps"] * 1e3, None, "C0")], velocity_label(), "(d) cylinder velocity")
+    finish(fig, axes, title, path)
 
 
-def _finish(fig, axes, title, path) -> None:
+def finish(fig, axes, title, path) -> None:
     for ax in axes[1]:
         ax.set_xlabel("time [s]")
     for ax in axes.flat:

@@ -350,78 +350,46 @@ def _shade_stop(axes, t, ramp) -> None:
 
 def record_figures(out_dir: pathlib.Path, title: str, tel: dict) -> list[pathlib.Path]:
     from . import plots
-    plt = plots.plt
 
     t = tel["t_s"]
     written = []
     # fig. 9 layout
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(t, tel["x_ref_m"] * 1e3, "k--", label=r"$x_{ref}$")
-    axes[0, 0].plot(t, tel["x_m"] * 1e3, "C0", label="$x$")
-    axes[0, 0].set_ylabel("x [mm]")
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("(a) position")
-    axes[0, 1].plot(t, tel["error_m"] * 1e3)
-    axes[0, 1].set_ylabel("$e_x$ [mm]")
-    axes[0, 1].set_title("(b) tracking error (READY, TRACKING, HOLD)")
-    axes[1, 0].plot(t, tel["pA_Pa"] / 1e5, label="$p_A$")
-    axes[1, 0].plot(t, tel["pB_Pa"] / 1e5, label="$p_B$")
-    axes[1, 0].set_ylabel("pressure [bar]")
-    axes[1, 0].legend(fontsize=8)
-    axes[1, 0].set_title("(c) chamber pressures")
-    axes[1, 1].plot(t, tel["ql_m3ps"] * 6e4, label="$Q_L$")
-    axes[1, 1].plot(t, tel["qh_m3ps"] * 6e4, label="$Q_H$")
-    axes[1, 1].set_ylabel("flow [L/min]")
-    axes[1, 1].legend(fontsize=8)
-    axes[1, 1].set_title("(d) load and level flow references")
+    fig, axes = plots.figure()
+    plots.position_panel(axes[0, 0], t, tel["x_ref_m"], tel["x_m"])
+    plots.error_panel(axes[0, 1], t, tel["error_m"])
+    plots.pressure_panel(axes[1, 0], t, tel["pA_Pa"], tel["pB_Pa"], "(c) chamber pressures")
+    plots.lines(axes[1, 1], t, [(tel["ql_m3ps"] * 6e4, "$Q_L$", "C0"), (tel["qh_m3ps"] * 6e4, "$Q_H$", "C1")],
+                "flow [L/min]", "(d) load and level flow references")
     _shade_stop(axes, t, tel["stop_ramp"])
     path = out_dir / "fig9-tracking.png"
-    plots._finish(fig, axes, title, path)
+    plots.finish(fig, axes, title, path)
     written.append(path)
-    # fig. 7 layout
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(t, tel["valve_a_cmd"] * 100, label="$x_{AV}$")
-    axes[0, 0].plot(t, tel["valve_b_cmd"] * 100, label="$x_{BV}$")
-    axes[0, 0].set_ylabel("valve command [%]")
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title("(a) valve commands")
-    axes[0, 1].plot(t, tel["pA_Pa"] / 1e5, label="$p_A$")
-    axes[0, 1].plot(t, tel["pB_Pa"] / 1e5, label="$p_B$")
-    axes[0, 1].set_ylabel("pressure [bar]")
-    axes[0, 1].legend(fontsize=8)
-    axes[0, 1].set_title("(b) chamber pressures")
-    axes[1, 0].plot(t, tel["ql_m3ps"] * 6e4)
-    axes[1, 0].set_ylabel("$Q_L$ [L/min]")
-    axes[1, 0].set_title("(c) load flow reference")
-    axes[1, 1].plot(t, tel["xdot_ref_mps"] * 1e3, "k--", label=r"$\dot{x}_{ref}$")
+    # fig. 7 layout (telemetry has no measured velocity: it is derived from x)
+    fig, axes = plots.figure()
+    plots.valve_command_panel(axes[0, 0], t, tel["valve_a_cmd"], tel["valve_b_cmd"])
+    plots.pressure_panel(axes[0, 1], t, tel["pA_Pa"], tel["pB_Pa"], "(b) chamber pressures")
+    plots.load_flow_panel(axes[1, 0], t, tel["ql_m3ps"])
+    velocity = [(tel["xdot_ref_mps"] * 1e3, r"$\dot{x}_{ref}$", "k--")]
     if len(t) > 2:
-        axes[1, 1].plot(t, np.gradient(tel["x_m"], t) * 1e3, "C0", lw=0.8, label=r"$\dot{x}$ (from $x$)")
-    axes[1, 1].set_ylabel(r"$\dot{x}$ [mm/s]")
-    axes[1, 1].legend(fontsize=8)
-    axes[1, 1].set_title("(d) cylinder velocity")
+        velocity.append((np.gradient(tel["x_m"], t) * 1e3, r"$\dot{x}$ (from $x$)", "C0"))
+    plots.lines(axes[1, 1], t, velocity, plots.velocity_label(), "(d) cylinder velocity")
     _shade_stop(axes, t, tel["stop_ramp"])
     path = out_dir / "fig7-level.png"
-    plots._finish(fig, axes, title, path)
+    plots.finish(fig, axes, title, path)
     written.append(path)
     # drive: state, motor speed, level pressure
-    fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True, squeeze=False)
+    fig, axes = plots.plt.subplots(3, 1, figsize=(11, 8), sharex=True, squeeze=False)
     axes[0, 0].step(t, tel["state"], where="post")
     axes[0, 0].set_yticks(range(len(STATES)), STATES, fontsize=8)
     axes[0, 0].set_title("(a) supervisor state")
-    axes[1, 0].plot(t, tel["wm_ref_radps"], "k--", label=r"$\omega_{m,ref}$")
-    axes[1, 0].plot(t, tel["wm_radps"], "C0", label=r"$\omega_m$")
-    axes[1, 0].set_ylabel("speed [rad/s]")
-    axes[1, 0].legend(fontsize=8)
-    axes[1, 0].set_title("(b) motor speed")
-    axes[2, 0].plot(t, tel["pH_ref_Pa"] / 1e5, "k--", label=r"$p_{H,ref}$")
-    axes[2, 0].plot(t, tel["pH_Pa"] / 1e5, "C0", label="$p_H$")
-    axes[2, 0].set_ylabel("pressure [bar]")
-    axes[2, 0].legend(fontsize=8)
-    axes[2, 0].set_title("(c) level pressure and its reference")
+    plots.lines(axes[1, 0], t, [(tel["wm_ref_radps"], r"$\omega_{m,ref}$", "k--"), (tel["wm_radps"], r"$\omega_m$", "C0")],
+                "speed [rad/s]", "(b) motor speed")
+    plots.lines(axes[2, 0], t, [(tel["pH_ref_Pa"] / 1e5, r"$p_{H,ref}$", "k--"), (tel["pH_Pa"] / 1e5, "$p_H$", "C0")],
+                "pressure [bar]", "(c) level pressure and its reference")
     _shade_stop(axes, t, tel["stop_ramp"])
     path = out_dir / "drive.png"
     axes[0, 0].grid(True, alpha=0.3)
-    plots._finish(fig, axes[1:], title, path)      # (the x label under the last row only)
+    plots.finish(fig, axes[1:], title, path)      # (the x label under the last row only)
     written.append(path)
     return written
 
