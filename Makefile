@@ -29,7 +29,7 @@ CXX ?= g++
 CXXFLAGS_PLANT := -std=c++17 -O2 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
 	-Iharness/plant/include -isystem /usr/include/eigen3
 PLANT_SRC := $(wildcard harness/plant/src/*.cpp)
-PLANT_HDR := harness/plant/include/svsdp_plant.h $(wildcard harness/plant/src/*.hpp)
+PLANT_HDR := harness/plant/include/svsdp_plant.h harness/plant/include/svsdp_vcd.h $(wildcard harness/plant/src/*.hpp)
 PLANT_OBJ := $(patsubst harness/plant/src/%.cpp,$(BUILD)/obj/plant/%.o,$(PLANT_SRC))
 PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
 PLANT_EXT_STAMP := $(BUILD)/.plant-cffi

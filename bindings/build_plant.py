@@ -17,10 +17,11 @@ INCLUDE = ROOT / "harness" / "plant" / "include"
 
 def build(static_lib: str, out_dir: str) -> None:
     ffi = cffi.FFI()
-    ffi.cdef(header_to_cdef((INCLUDE / "svsdp_plant.h").read_text()))
+    for header in ("svsdp_plant.h", "svsdp_vcd.h"):   # the plant first: svsdp_vcd.h uses its types
+        ffi.cdef(header_to_cdef((INCLUDE / header).read_text()))
     ffi.set_source(
         "svsdp._plant_cffi",
-        '#include "svsdp_plant.h"',
+        '#include "svsdp_plant.h"\n#include "svsdp_vcd.h"',
         include_dirs=[str(INCLUDE)],
         extra_objects=[str(pathlib.Path(static_lib).resolve())],
         libraries=["stdc++", "m"],
