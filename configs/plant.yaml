@@ -78,5 +78,18 @@ drive:
   winding_resistance: {value: 0.79, unit: ohm, status: source, ref: P}
   torque_constant: {value: 1.772, unit: N*m/A, status: derived, ref: P, note: "28 Nm at 15.8 A"}
 
+# Load-hold valves between the manifold block and each chamber (paper
+# section 9, figs. 12-13; docs/plant-model.md "Load hold"). concept none:
+# the chambers connect to the manifold directly (the bench as built); pocv:
+# pilot-operated check valves, each piloted by the other line; pvlh:
+# proportional load-hold valves commanded by the controller. The controller
+# reads the concept from here; switch it with --set plant.load_hold.concept=pvlh.
+load_hold:
+  concept: none
+  valve_flow_coefficient: {value: 1.491e-6, unit: m^3/(s*Pa^0.5), status: assumed, ref: P, note: "40 L/min at 2 bar: sized like the tubes, no restriction when open (paper section 9)"}
+  valve_time_constant: {value: 0.03, unit: s, status: assumed, ref: PM, note: "seat-type proportional valve of this size, first-order spool lag"}
+  valve_seat_overlap: {value: 0.05, unit: "1", status: assumed, ref: PM, note: "spool travel before the seat lifts: shut without leakage 3 time constants after a close command"}
+  pilot_ratio: {value: 3.0, unit: "1", status: assumed, ref: PM, note: "POCV pilot-to-seat area ratio, 3:1 to 4:1 typical"}
+
 integration:
   step: {value: 2.5e-4, unit: s, status: design, ref: PM, note: "docs/plant-model.md, Integration: RK4 stable to 0.6 ms here"}

@@ -83,7 +83,10 @@ def test_c_w1_agrees_with_python_w1(ctrl, x, ql, qh):
 
 def test_motion_controller_model_matches_the_c_block(ctrl):
     """Constant position error and load pressure: the C block's output over
-    100 cycles against the step response of loops.motion_controller."""
+    100 cycles against the step response of loops.motion_controller. The
+    block's static-load estimate starts at zero and stays frozen (the
+    reference creeps at 1 nm/s): the linear model is the loop around a
+    learnt load, and this pL is a step away from it."""
     from svsdp import linear, loops
     ffi, lib = ctrl.ffi, ctrl.lib
     dt, n, err, pA, pB = 1e-3, 100, 1e-3, 40e5, 30e5
@@ -91,7 +94,8 @@ def test_motion_controller_model_matches_the_c_block(ctrl):
     lib.svsdp_decoupler_w2(ffi.addressof(ctrl.params, "decoupler"), X_MID, pA, pB, g)
     assert lib.svsdp_motion_init(ffi.addressof(ctrl.params, "motion"), state) == lib.SVSDP_OK
     inp, out = ffi.new("svsdp_motion_inputs_t *"), ffi.new("svsdp_motion_outputs_t *")
-    inp.x_ref_m, inp.x_m, inp.dt_s = X_MID + err, X_MID, dt
+    inp.x_ref_m, inp.x_m, inp.dt_s, inp.v_ref_mps = X_MID + err, X_MID, dt, 1e-9
+    state.pL_load_Pa, state.load_known = 0.0, 1
     c_out = []
     for _ in range(n):
         lib.svsdp_motion_step(ffi.addressof(ctrl.params, "motion"), ffi.addressof(ctrl.params, "decoupler"),

@@ -157,4 +157,15 @@ def test_scenario_yaml_errors_name_file_key_reason(tmp_path, edit, key, reason):
 
 
 def test_configured_file_loads(plant_params):
-    assert set(plant_params) == {row["name"] for row in ROWS}
+    assert set(plant_params) == {row["name"] for row in ROWS} | {"load_hold.concept"}
+    assert plant_params["load_hold.concept"] == "none"   # the bench as built
+
+
+@pytest.mark.parametrize("concept", ["open", "", 2, None])
+def test_load_hold_concept_must_be_a_known_word(tmp_path, concept):
+    doc = yaml.safe_load(PLANT_YAML.read_text())
+    doc["load_hold"]["concept"] = concept
+    path = _write(tmp_path, doc, "plant.yaml")
+    with pytest.raises(ConfigError) as info:
+        load_params(path)
+    assert info.value.key == "load_hold.concept" and "none, pocv, pvlh" in info.value.reason

@@ -179,7 +179,7 @@ ENABLED_STATES = ["PRESSURIZING", "READY", "TRACKING", "HOLD"]
 ALLOWED = {
     "DISABLED": {"enable", "disable"},
     "PRESSURIZING": {"disable"},
-    "READY": {"disable", "move"},
+    "READY": {"disable", "move", "hold"},
     "TRACKING": {"disable", "hold"},
     "HOLD": {"disable", "resume"},
     "FAULT": {"reset_fault"},
@@ -246,6 +246,7 @@ def test_pressurizing_dithers_the_reference(d, cv):
     ("PRESSURIZING", "disable", "DISABLED"),
     ("READY", "disable", "DISABLED"),
     ("READY", "move", "TRACKING"),
+    ("READY", "hold", "HOLD"),
     ("TRACKING", "disable", "DISABLED"),
     ("TRACKING", "hold", "HOLD"),
     ("HOLD", "disable", "DISABLED"),
@@ -351,6 +352,21 @@ def test_hold_stops_before_the_target_and_resume_completes_it(d, cv):
     assert out.state == ST["READY"]
     assert out.x_ref_m == pytest.approx(TARGET, abs=1e-6)
     assert out.faults == 0
+
+
+def test_hold_at_standstill_keeps_the_position_and_resume_returns_to_ready(d):
+    """A load hold from READY (the paper's fig. 10 hold): the reference
+    stays where it was, and RESUME has no move to finish: READY again."""
+    d.to("READY")
+    x_rest = d.step().x_ref_m
+    out = d.step("hold")
+    assert out.refusal == RF["NONE"] and out.state == ST["HOLD"]
+    out = d.run(500)
+    assert out.state == ST["HOLD"] and out.x_ref_m == x_rest and out.v_ref_mps == 0.0
+    out = d.step("resume")
+    assert out.refusal == RF["NONE"]
+    out = d.run(5)
+    assert out.state == ST["READY"] and out.x_ref_m == x_rest
 
 
 def test_position_integrator_survives_hold_and_resume(d):

@@ -19,11 +19,17 @@ def cmd_simulate(args) -> int:
     from .config import parse_overrides
     from .run import run_scenario
 
+    if args.drive == "vcd" and args.mcap:
+        raise ConfigError("--mcap", args.mcap, "MCAP logs are written for --drive svsdp (the VCD has --summary, --plot)")
     run = run_scenario(args.scenario, parse_overrides(args.set), plant_yaml=args.plant,
-                       controller_yaml=args.controller, real=args.real, progress=not args.quiet)
+                       controller_yaml=args.controller, real=args.real, progress=not args.quiet, drive=args.drive)
     sc, result, info = run.scenario, run.result, run.summary
     if args.summary:
         pathlib.Path(args.summary).write_text(json.dumps(info, indent=2) + "\n")
+    hold_plot = None
+    if args.drive == "vcd":
+        _print_vcd(sc, info, args)
+        return 1 if info["nan_detected"] else 0
     if args.mcap:
         from .mcap_log import write_run
         write_run(args.mcap, sc.name, result["log"], inputs=result.get("inputs"), controller=result.get("controller"))
@@ -36,6 +42,9 @@ def cmd_simulate(args) -> int:
             plots.level_figure(args.plot, title, result["log"], result["controller"])
         else:
             plots.tracking_figure(args.plot, title, result["log"], result["controller"])
+            if info.get("hold_window_s"):   # the load-hold and power panels as well
+                hold_plot = str(pathlib.Path(args.plot).with_name(pathlib.Path(args.plot).stem + "-hold.png"))
+                plots.load_hold_figure(hold_plot, title, result["log"], result["controller"], info["hold_window_s"])
     print(f"{sc.name} ({sc.mode}): {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s "
           f"({info['realtime_factor']:.0f}x real time, plant step {info['plant_step_s'] * 1e6:.0f} us)")
     print(f"  pA {info['min_pA_Pa'] / 1e5:.2f} .. {info['max_pA_Pa'] / 1e5:.2f} bar, "
@@ -49,11 +58,33 @@ def cmd_simulate(args) -> int:
     if "min_lower_chamber_after_pset_Pa" in info and info["pset_first_reached_s"] is not None:
         print(f"  pset {info['pset_Pa'] / 1e5:.0f} bar first reached at {info['pset_first_reached_s']:.3f} s, "
               f"lower chamber after that >= {info['min_lower_chamber_after_pset_Pa'] / 1e5:.1f} bar")
-    for flag, target in (("summary", args.summary), ("MCAP log", args.mcap), ("plot", args.plot)):
+    if "energy_in_J" in info:
+        _print_energy(info)
+    for flag, target in (("summary", args.summary), ("MCAP log", args.mcap), ("plot", args.plot),
+                         ("load-hold plot", hold_plot)):
         if target:
             print(f"  {flag}: {target}")
     failed = info["nan_detected"] or info.get("final_state") == "FAULT"
     return 1 if failed else 0
+
+
+def _print_energy(info: dict) -> None:
+    print(f"  energy in {info['energy_in_J'] / 1e3:.2f} kJ, out {info['energy_out_J'] / 1e3:.2f} kJ "
+          f"(efficiency {info['efficiency'] * 100:.1f} %)" +
+          (f"; hold {info['hold_window_s'][0]:.2f}-{info['hold_window_s'][1]:.2f} s: "
+           f"{info['hold_power_W']:.1f} W, drift {info['hold_drift_m'] * 1e3:.3f} mm"
+           if info.get("hold_window_s") else ""))
+
+
+def _print_vcd(sc, info: dict, args) -> None:
+    print(f"{sc.name} (VCD baseline): {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s")
+    print(f"  tracking error max {info['max_abs_tracking_error_m'] * 1e3:.3f} mm, "
+          f"rms {info['rms_tracking_error_m'] * 1e3:.3f} mm; final state {info['final_state']}")
+    _print_energy(info)
+    if args.plot:
+        print("  --plot: use `svsdp analyze power` for the VCD against the SvSDP (paper fig. 10)")
+    if args.summary:
+        print(f"  summary: {args.summary}")
 
 
 def cmd_linearize(args) -> int:
@@ -65,6 +96,23 @@ def cmd_linearize(args) -> int:
         pathlib.Path(args.json).write_text(text)
     print(f"x = {args.x} m, p0 = {args.p0 / 1e5:g} bar: hydraulic natural frequency "
           f"{report['hydraulic_natural_frequency_Hz']:.2f} Hz, beta {report['beta_Pa'] / 1e6:.0f} MPa")
+    return 0
+
+
+def cmd_power(args) -> int:
+    from .config import parse_overrides
+    from .power import compare, table
+
+    rows, runs = compare(args.scenario, parse_overrides(args.set), args.concept or ["none", "pocv", "pvlh"],
+                         plant_yaml=args.plant, controller_yaml=args.controller, progress=not args.quiet)
+    print(table(rows))
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+        print(f"  comparison: {args.json}")
+    if args.plot:
+        from .power import figure
+        figure(args.plot, runs)
+        print(f"  plot: {args.plot}")
     return 0
 
 
@@ -163,6 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--controller", help="controller YAML (default configs/controller.yaml)")
     sim.add_argument("--real", choices=("double", "float"), default="double",
                      help="the library build to run (svsdp_real)")
+    sim.add_argument("--drive", choices=("svsdp", "vcd"), default="svsdp",
+                     help="the SvSDP (default) or the valve-controlled baseline (configs/vcd.yaml)")
     sim.set_defaults(func=cmd_simulate)
 
     analyze = sub.add_parser("analyze", help="linear analysis")
@@ -207,6 +257,17 @@ def build_parser() -> argparse.ArgumentParser:
                      help="controller delay as a 2nd-order Pade approximant [s] (default 1 ms; 0: none)")
     common(mar)
     mar.set_defaults(func=cmd_margins)
+
+    power = tools.add_parser("power", help="SvSDP against the valve-controlled drive on a scenario (fig. 10)")
+    power.add_argument("scenario", nargs="?", default="fig10-power", help="scenario (default fig10-power)")
+    power.add_argument("--concept", action="append", choices=("none", "pocv", "pvlh"),
+                       help="SvSDP load-hold concept(s) to compare, repeatable (default: all three)")
+    power.add_argument("--json", metavar="FILE")
+    power.add_argument("--plot", metavar="FILE.png")
+    power.add_argument("--controller", help="controller YAML (default configs/controller.yaml)")
+    power.add_argument("--set", action="append", metavar="DOC.KEY=VALUE",
+                       help="override a config value, DOC = plant, controller, scenario or vcd; repeatable")
+    power.set_defaults(func=cmd_power)
     # engineering tools, each registering its own subcommands
     from . import cli_ident, cli_identify_plant, cli_record
     cli_ident.register(sub)           # excite, identify drive (creates `identify`)

@@ -7,7 +7,8 @@ import time
 
 import numpy as np
 
-from .controller import STATES, Controller, fault_names
+from . import energy
+from .controller import HOLD_PHASES, STATES, Controller, fault_names
 from .cstruct import dtype_of, to_record
 from ._plant_cffi import ffi as plant_ffi
 from .plant import OUTPUT_DTYPE, Plant
@@ -81,7 +82,8 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, pr
             # one row per cycle: the measurement and what the controller made of it
             plant_log[k] = to_record(plant_ffi, meas, OUTPUT_DTYPE)
             ctrl_log[k] = to_record(controller.ffi, out, ctrl_dtype)
-            plant.advance(out.wm_ref_radps, out.valve_a_cmd, out.valve_b_cmd, float(load[k]), substeps)
+            plant.advance(out.wm_ref_radps, out.valve_a_cmd, out.valve_b_cmd, float(load[k]), substeps,
+                          out.hold_valve_a_cmd, out.hold_valve_b_cmd)
     wall = time.perf_counter() - start
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(plant.state.cavitation_events), "refusals": refusals,
@@ -113,6 +115,21 @@ def summary(scenario: Scenario, result: dict) -> dict:
         "refusals": result["refusals"],
         "sequence_done": result["sequence_done"],
     })
+    window = energy.hold_window(result.get("requests", []))
+    info.update(energy.summary(log["t_s"], log["electrical_power_W"], log["hydraulic_output_power_W"], log["x_m"],
+                               window, {"copper_loss_W": log["copper_loss_W"], "pump_power_W": log["pump_power_W"]}))
+    if window is not None:
+        inside = (log["t_s"] >= window[0]) & (log["t_s"] < window[1])
+        # the pressures while the load-hold valves hold (HELD); the whole
+        # window when the pumps hold the load (concept none)
+        held = inside & (ctrl["hold_phase"] == HOLD_PHASES.index("HELD"))
+        part = held if held.any() else inside
+        info["hold_pA_range_Pa"] = float(np.ptp(log["pA_Pa"][part]))
+        info["hold_pB_range_Pa"] = float(np.ptp(log["pB_Pa"][part]))
+        info["held_s"] = float(np.count_nonzero(held) * scenario.control_period_s)
+        outside = enabled & ~inside
+        info["max_abs_tracking_error_outside_hold_m"] = \
+            float(np.max(np.abs(error[outside]))) if outside.any() else math.nan
     numeric = [name for name in ctrl.dtype.names if ctrl.dtype[name].kind == "f"]
     info["nan_detected"] = bool(info["nan_detected"] or any(not np.all(np.isfinite(ctrl[n])) for n in numeric))
     return info

@@ -50,7 +50,10 @@ MODEL = {
     "valve_flow_coefficient": "valve.flow_coefficient", "valve_natural_frequency_radps": "valve.natural_frequency",
     "valve_damping": "valve.damping", "drive_natural_frequency_radps": "drive.natural_frequency",
     "drive_damping": "drive.damping", "drive_speed_limit_radps": "drive.speed_limit",
+    "hold_valve_time_constant_s": "load_hold.valve_time_constant",
 }
+HOLD_CONCEPTS = ("none", "pocv", "pvlh")     # svsdp_hold_concept_t order
+HOLD_PHASES = ("OFF", "CLOSING", "HELD", "OPENING")
 
 STATES = ["DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT"]
 REQUESTS = {"none": 0, "enable": 1, "disable": 2, "move": 3, "hold": 4, "resume": 5, "reset_fault": 6}
@@ -90,6 +93,7 @@ class Controller:
             setattr(model, field, plant_params[key])
         for i, v in enumerate(plant_params["valve.opening_at_command"]):
             model.valve_opening_at_command[i] = v
+        model.load_hold_concept = HOLD_CONCEPTS.index(plant_params.get("load_hold.concept", "none"))
         model.coulomb_friction_N *= controller_values["estimates.friction_scale"]
         model.viscous_friction_Nspm *= controller_values["estimates.friction_scale"]
         model.moving_mass_kg *= controller_values["estimates.mass_scale"]

@@ -175,6 +175,7 @@ def read_record(path: str | pathlib.Path, signals=DEFAULT_SIGNALS) -> Record:
         raise IdentificationError(f"{path}: {INPUT_TOPIC} has gaps longer than the log period "
                                   f"{period_ns * 1e-9:.6g} s")
     inputs = np.zeros(len(t_plant), dtype=INPUT_DTYPE)
+    inputs["hold_valve_a_cmd"] = inputs["hold_valve_b_cmd"] = 1.0   # the bench as built: no hold valves
     for f in INPUT_FIELDS:
         inputs[f] = columns[INPUT_TOPIC][f][index]
     measured = {f: columns[PLANT_TOPIC][f] for f in needed[PLANT_TOPIC]}

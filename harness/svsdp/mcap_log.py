@@ -15,6 +15,12 @@ PLANT_CHANNEL = {
     "q_av_m3ps": "q_av_m3ps", "q_bv_m3ps": "q_bv_m3ps", "valve_a_opening": "valve_a_opening",
     "valve_b_opening": "valve_b_opening", "motor_torque_Nm": "motor_torque_Nm",
     "friction_force_N": "friction_force_N",
+    # power model (paper eq. 28-32) and the load-hold valves
+    "pump_torque_Nm": "pump_torque_Nm", "copper_loss_W": "copper_loss_W", "pump_power_W": "pump_power_W",
+    "electrical_power_W": "electrical_power_W", "hydraulic_output_power_W": "hydraulic_output_power_W",
+    "load_force_N": "load_force_N", "p_line_a_Pa": "p_line_a_Pa", "p_line_b_Pa": "p_line_b_Pa",
+    "q_hold_a_m3ps": "q_hold_a_m3ps", "q_hold_b_m3ps": "q_hold_b_m3ps", "hold_a_opening": "hold_a_opening",
+    "hold_b_opening": "hold_b_opening",
 }
 INPUT_CHANNEL = {"t_s": None, "wm_ref_radps": "wm_ref_radps", "valve_a_cmd": "valve_a_cmd",
                  "valve_b_cmd": "valve_b_cmd", "load_force_N": "load_force_N"}
@@ -25,6 +31,8 @@ CONTROLLER_CHANNEL = {
     "qh_max_m3ps": "qh_max_m3ps", "wm_ref_radps": "wm_ref_radps", "q_av_ref_m3ps": "q_av_ref_m3ps",
     "q_bv_ref_m3ps": "q_bv_ref_m3ps", "valve_a_cmd": "valve_a_cmd", "valve_b_cmd": "valve_b_cmd",
     "kad_m3psPa": "kad_m3psPa", "h": "h", "state": "state", "faults": "faults", "flags": "flags",
+    "pL_load_Pa": "pL_load_Pa", "hold_valve_a_cmd": "hold_valve_a_cmd", "hold_valve_b_cmd": "hold_valve_b_cmd",
+    "hold_phase": "hold_phase",
 }
 
 

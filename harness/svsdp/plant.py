@@ -19,7 +19,11 @@ ERRORS = {
 }
 
 STATE_NAMES = ["x_m", "xdot_mps", "pA_Pa", "pB_Pa", "pm2_Pa", "valve_a_pos", "valve_a_rate_ps",
-               "valve_b_pos", "valve_b_rate_ps", "wm_radps", "wm_dot_radps2"]
+               "valve_b_pos", "valve_b_rate_ps", "wm_radps", "wm_dot_radps2", "p_line_a_Pa", "p_line_b_Pa",
+               "hold_a_opening", "hold_b_opening"]
+# configs/plant.yaml load_hold.concept, in the order of SVSDP_PLANT_HOLD_*
+HOLD_CONCEPTS = ("none", "pocv", "pvlh")
+CONCEPT_KEY = "load_hold.concept"
 
 
 class PlantError(RuntimeError):
@@ -44,7 +48,11 @@ def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict
     from .plant_include import merged_document  # `include:` fragments (identification results)
     doc = config.apply_overrides(merged_document(path), overrides or {}, path)
     table = {row["name"]: row for row in param_table()}
-    values: dict[str, float | list[float]] = {}
+    values: dict[str, float | list[float] | str] = {}
+    concept = doc.get("load_hold", {}).pop("concept", None) if isinstance(doc.get("load_hold"), dict) else None
+    if concept not in HOLD_CONCEPTS:
+        raise config.ConfigError(path, CONCEPT_KEY, f"{concept!r} is not one of {', '.join(HOLD_CONCEPTS)}")
+    values[CONCEPT_KEY] = concept
     for key, node in config.iter_quantities(doc):
         row = table.get(key)
         if row is None:
@@ -52,7 +60,7 @@ def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict
         values[key] = config.quantity(path, key, node, row["unit"],
                                       length=row["count"] if row["count"] > 1 else None,
                                       require_status=True)
-    missing = sorted(set(table) - set(values))
+    missing = sorted(set(table) - set(values) - {CONCEPT_KEY})
     if missing:
         raise config.ConfigError(path, missing[0], f"missing parameter (unit '{table[missing[0]]['unit']}')")
     return values
@@ -74,6 +82,11 @@ class Plant:
             dst = ffi.cast("double *", base + row["offset"])
             for k, v in enumerate(value if row["count"] > 1 else [value]):
                 dst[k] = v
+        concept = self.params.get(CONCEPT_KEY, "none")
+        if concept not in HOLD_CONCEPTS:
+            raise ValueError(f"{source}: plant parameter '{CONCEPT_KEY}' = {concept!r} is not one of "
+                             f"{', '.join(HOLD_CONCEPTS)}")
+        self._raw.load_hold_concept = HOLD_CONCEPTS.index(concept)
         self.model = ffi.new("svsdp_plant_model_t *")
         err = ffi.new("char[256]")
         rc = lib.svsdp_plant_create(self.model, self._raw, err, 256)
@@ -101,19 +114,27 @@ class Plant:
         if rc != lib.SVSDP_PLANT_OK:
             raise PlantError(rc, f"reset(x={x_m} m, pA={pA_Pa} Pa, pB={pB_Pa} Pa)")
 
+    @property
+    def load_hold_concept(self) -> str:
+        return HOLD_CONCEPTS[self._raw.load_hold_concept]
+
     def step(self, wm_ref_radps: float, valve_a_cmd: float, valve_b_cmd: float,
-             load_force_N: float = 0.0, dt_s: float | None = None) -> int:
-        """One step; returns the C return code (the state is unchanged on error)."""
-        inputs = ffi.new("svsdp_plant_inputs_t *", (wm_ref_radps, valve_a_cmd, valve_b_cmd, load_force_N))
+             load_force_N: float = 0.0, dt_s: float | None = None, hold_valve_a_cmd: float = 1.0,
+             hold_valve_b_cmd: float = 1.0) -> int:
+        """One step; returns the C return code (the state is unchanged on error).
+        The hold valve commands matter only with load_hold.concept pvlh."""
+        inputs = ffi.new("svsdp_plant_inputs_t *", (wm_ref_radps, valve_a_cmd, valve_b_cmd, load_force_N,
+                                                    hold_valve_a_cmd, hold_valve_b_cmd))
         return lib.svsdp_plant_step(self.model, self.state, inputs, self.dt_s if dt_s is None else dt_s)
 
     def advance(self, wm_ref_radps: float, valve_a_cmd: float, valve_b_cmd: float, load_force_N: float,
-                n_steps: int) -> None:
+                n_steps: int, hold_valve_a_cmd: float = 1.0, hold_valve_b_cmd: float = 1.0) -> None:
         """n_steps steps of the configured size with constant inputs (one
         control period); raises PlantError on a failed step."""
         inputs = self._held
         inputs.wm_ref_radps, inputs.valve_a_cmd, inputs.valve_b_cmd = wm_ref_radps, valve_a_cmd, valve_b_cmd
         inputs.load_force_N = load_force_N
+        inputs.hold_valve_a_cmd, inputs.hold_valve_b_cmd = hold_valve_a_cmd, hold_valve_b_cmd
         for _ in range(n_steps):
             rc = lib.svsdp_plant_step(self.model, self.state, inputs, self.dt_s)
             if rc != lib.SVSDP_PLANT_OK:

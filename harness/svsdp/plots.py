@@ -102,6 +102,63 @@ def level_figure(path: str | pathlib.Path, title: str, log: np.ndarray, ctrl: np
     finish(fig, axes, title, path)
 
 
+def power_panel(ax, t, drives, title="(b) input and output power") -> None:
+    """Paper fig. 10b: drives is [(label, power_in_W, power_out_W)], in kW."""
+    series = []
+    for i, (label, p_in, p_out) in enumerate(drives):
+        series += [(p_in / 1e3, f"$W_i$ {label}", f"C{i}"), (p_out / 1e3, f"$W_O$ {label}", f"C{i}--")]
+    lines(ax, t, series, "power [kW]", title)
+
+
+def hold_power_panel(ax, t, electrical_W, pump_W, copper_W, window, title="(c) power during the hold") -> None:
+    """Paper fig. 11: the estimated electrical input, the pump's mechanical
+    power (eq. 32) and the motor's copper loss (eq. 31) over the hold."""
+    inside = (t >= window[0]) & (t < window[1]) if window else np.ones_like(t, dtype=bool)
+    lines(ax, t[inside], [(electrical_W[inside], "$P_{el}$ (input estimate)", "k"),
+                          (pump_W[inside], "$P_{pump}$", "C0"), (copper_W[inside], "$P_{motor}$ (copper)", "C1"),
+                          ((pump_W + copper_W)[inside], "$P_{pump} + P_{motor}$", "C2--")], "P [W]", title)
+
+
+def line_pressure_panel(ax, t, p_chamber_Pa, p_line_Pa, side: str, title: str) -> None:
+    """Paper fig. 14a/b: a chamber pressure and the manifold side of its
+    load-hold valve, in bar."""
+    lines(ax, t, [(p_chamber_Pa / 1e5, f"$p_{side}$", "C0"),
+                  (p_line_Pa / 1e5, f"$p_{{L{side}}}$ (line)", "C1--")], "pressure [bar]", title)
+
+
+def hold_valve_panel(ax, t, a, b, title="(d) load-hold valve openings") -> None:
+    lines(ax, t, [(a * 100, "A", "C0"), (b * 100, "B", "C1")], "opening [%]", title)
+
+
+def power_figure(path: str | pathlib.Path, title: str, t, x_ref_m, positions, drives) -> None:
+    """Paper fig. 10: (a) the trajectory and each drive's position, (b) input
+    and output power. positions: [(label, x_m)], drives as power_panel."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    lines(axes[0], t, [(x_ref_m * 1e3, r"$x_{ref}$", "k--")] +
+          [(x * 1e3, f"$x$ {label}", f"C{i}") for i, (label, x) in enumerate(positions)],
+          "x [mm]", "(a) trajectory and positions")
+    power_panel(axes[1], t, drives)
+    axes[1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def load_hold_figure(path: str | pathlib.Path, title: str, log: np.ndarray, ctrl: np.ndarray, window) -> None:
+    """Paper figs. 14 and 11: (a), (b) chamber and line pressures, (c) the
+    power during the hold, (d) the load-hold valve openings."""
+    t = log["t_s"]
+    fig, axes = figure()
+    line_pressure_panel(axes[0, 0], t, log["pA_Pa"], log["p_line_a_Pa"], "A", "(a) A side pressures")
+    line_pressure_panel(axes[0, 1], t, log["pB_Pa"], log["p_line_b_Pa"], "B", "(b) B side pressures")
+    hold_power_panel(axes[1, 0], t, log["electrical_power_W"], log["pump_power_W"], log["copper_loss_W"], window)
+    hold_valve_panel(axes[1, 1], t, log["hold_a_opening"], log["hold_b_opening"])
+    finish(fig, axes, title, path)
+
+
 def finish(fig, axes, title, path) -> None:
     for ax in axes[1]:
         ax.set_xlabel("time [s]")

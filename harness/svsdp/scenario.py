@@ -14,16 +14,19 @@ INPUTS = {
     "valve_a_cmd": ("1", "valve_a_cmd"),
     "valve_b_cmd": ("1", "valve_b_cmd"),
     "load_force": ("N", "load_force_N"),
+    "hold_valve_a_cmd": ("1", "hold_valve_a_cmd"),   # PVLH plants only; 1 (open) when absent
+    "hold_valve_b_cmd": ("1", "hold_valve_b_cmd"),
     "load_flow": ("m^3/s", None),   # level-only: the load flow QL the level test steps
 }
 # which inputs each mode reads
-MODE_INPUTS = {"open-loop": {"speed_ref", "valve_a_cmd", "valve_b_cmd", "load_force"},
+MODE_INPUTS = {"open-loop": {"speed_ref", "valve_a_cmd", "valve_b_cmd", "load_force", "hold_valve_a_cmd",
+                             "hold_valve_b_cmd"},
                "closed-loop": {"load_force"},
                "level-only": {"load_flow", "load_force"}}
 REQUESTS = ("enable", "disable", "move", "hold", "resume", "reset_fault")
 STATE_NAMES = ("DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT")
 INITIAL = {"position": "m", "pressure_a": "Pa", "pressure_b": "Pa"}
-TOP_KEYS = {"scenario", "description", "mode", "duration", "log_period", "control_period", "initial", "inputs",
+TOP_KEYS = {"scenario", "description", "mode", "duration", "log_period", "control_period", "initial", "inputs", "plant",
             "sequence"}
 TABLE_KEYS = {"unit", "interpolation", "points"}
 
@@ -57,6 +60,7 @@ class Scenario:
     mode: str = "open-loop"
     control_period_s: float = 1e-3
     sequence: list = dataclasses.field(default_factory=list)
+    plant_overrides: dict = dataclasses.field(default_factory=dict)  # `plant:` {dotted.key: value}
 
     def input_at(self, name: str, t_s: np.ndarray) -> np.ndarray:
         table = self.inputs.get(name)
@@ -101,10 +105,15 @@ def load(path: str | pathlib.Path, overrides: dict | None = None) -> Scenario:
     sequence = [_sequence_step(path, f"sequence[{i}]", step) for i, step in enumerate(doc.get("sequence") or [])]
     if sequence and mode != "closed-loop":
         raise config.ConfigError(path, "sequence", f"only closed-loop scenarios have a sequence (mode {mode})")
+    # plant settings the scenario is about (e.g. load_hold.concept), as --set
+    # would give them; --set still has the last word
+    plant = doc.get("plant") or {}
+    if not isinstance(plant, dict) or not all(isinstance(k, str) for k in plant):
+        raise config.ConfigError(path, "plant", "expected a mapping {dotted.plant.key: value}")
     return Scenario(name=str(doc["scenario"]), description=str(doc.get("description", "")), path=path,
                     duration_s=duration, log_period_s=log_period, x0_m=init["position"],
                     pA0_Pa=init["pressure_a"], pB0_Pa=init["pressure_b"], inputs=tables, mode=mode,
-                    control_period_s=control_period, sequence=sequence)
+                    control_period_s=control_period, sequence=sequence, plant_overrides=dict(plant))
 
 
 def _sequence_step(path, key: str, step) -> dict:

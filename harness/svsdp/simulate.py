@@ -8,6 +8,8 @@ import numpy as np
 from .plant import INPUT_DTYPE, Plant
 from .scenario import INPUTS, Scenario
 
+OPEN_BY_DEFAULT = ("hold_valve_a_cmd", "hold_valve_b_cmd")
+
 
 def plant_inputs(scenario: Scenario, dt_s: float) -> np.ndarray:
     """Per-step inputs, each table sampled at the middle of its step (exact
@@ -18,6 +20,9 @@ def plant_inputs(scenario: Scenario, dt_s: float) -> np.ndarray:
     for name, (_unit, field) in INPUTS.items():
         if field is not None:
             inputs[field] = scenario.input_at(name, t_mid)
+    for name in OPEN_BY_DEFAULT:  # load-hold valves stay open unless a table says otherwise
+        if name not in scenario.inputs:
+            inputs[name] = 1.0
     return inputs
 
 

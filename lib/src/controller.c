@@ -42,9 +42,13 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
         !svsdp_finite(p->safe_valve_a_cmd) || p->safe_valve_a_cmd < SVSDP_R(0.0) || p->safe_valve_a_cmd > SVSDP_R(1.0) ||
         !svsdp_finite(p->safe_valve_b_cmd) || p->safe_valve_b_cmd < SVSDP_R(0.0) || p->safe_valve_b_cmd > SVSDP_R(1.0) ||
         !svsdp_finite(p->pressurize_dither_m) || p->pressurize_dither_m < SVSDP_R(0.0) ||
-        !svsdp_finite(p->pressurize_period_s) || !(p->pressurize_period_s > SVSDP_R(0.0))) {
+        !svsdp_finite(p->pressurize_period_s) || !(p->pressurize_period_s > SVSDP_R(0.0)) ||
+        p->load_hold_concept < SVSDP_HOLD_NONE || p->load_hold_concept > SVSDP_HOLD_PVLH ||
+        !svsdp_finite(p->hold_valve_settle_s) || !(p->hold_valve_settle_s > SVSDP_R(0.0))) {
         return SVSDP_E_PARAM;
     }
+    s->hold_phase = SVSDP_HOLD_PHASE_OFF;
+    s->hold_timer_s = SVSDP_R(0.0);
     svsdp_scm_init(&s->scm);
     s->hold_x_m = x0;
     s->resume_target_m = x0;
@@ -89,7 +93,13 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
         (void)svsdp_trajectory_stop(&p->trajectory, &s->trajectory);
         break;
     case SVSDP_REQUEST_RESUME:
-        (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, s->resume_target_m);
+        if (p->load_hold_concept == SVSDP_HOLD_PVLH && s->hold_phase != SVSDP_HOLD_PHASE_OFF) {
+            s->hold_phase = SVSDP_HOLD_PHASE_OPENING; /* the move starts once the valves are open */
+            s->hold_timer_s = SVSDP_R(0.0);
+        } else {
+            s->hold_phase = SVSDP_HOLD_PHASE_OFF;
+            (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, s->resume_target_m);
+        }
         break;
     default:
         break;
@@ -109,10 +119,51 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_st
     *qh_max_m3ps = qh_max;
 }
 
+/* The hold phase after this cycle's stop and valve timing (see the header). */
+static void advance_hold(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, int stopped,
+                         svsdp_real dt_s) {
+    if (p->load_hold_concept == SVSDP_HOLD_NONE) {
+        return;
+    }
+    switch (s->hold_phase) {
+    case SVSDP_HOLD_PHASE_OFF:
+        if (s->supervisor.state == SVSDP_STATE_HOLD && stopped) {
+            s->hold_phase = p->load_hold_concept == SVSDP_HOLD_PVLH ? SVSDP_HOLD_PHASE_CLOSING : SVSDP_HOLD_PHASE_HELD;
+            s->hold_timer_s = SVSDP_R(0.0);
+        }
+        break;
+    case SVSDP_HOLD_PHASE_CLOSING:
+        s->hold_timer_s += dt_s;
+        if (s->hold_timer_s >= p->hold_valve_settle_s) {
+            s->hold_phase = SVSDP_HOLD_PHASE_HELD;
+        }
+        break;
+    case SVSDP_HOLD_PHASE_OPENING:
+        s->hold_timer_s += dt_s;
+        if (s->hold_timer_s >= p->hold_valve_settle_s) {
+            s->hold_phase = SVSDP_HOLD_PHASE_OFF;
+            (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, s->resume_target_m);
+        }
+        break;
+    default:
+        break;
+    }
+}
+
+/* PVLH valves: closed while CLOSING/HELD; open otherwise. */
+static svsdp_real hold_valve_cmd(const svsdp_controller_params_t *p, const svsdp_controller_state_t *s) {
+    const int closed = p->load_hold_concept == SVSDP_HOLD_PVLH &&
+                       (s->hold_phase == SVSDP_HOLD_PHASE_CLOSING || s->hold_phase == SVSDP_HOLD_PHASE_HELD);
+    return closed ? SVSDP_R(0.0) : SVSDP_R(1.0);
+}
+
 static void safe_outputs(const svsdp_controller_params_t *p, svsdp_controller_outputs_t *out) {
     out->wm_ref_radps = SVSDP_R(0.0);
     out->valve_a_cmd = p->safe_valve_a_cmd;
     out->valve_b_cmd = p->safe_valve_b_cmd;
+    /* with PVLH valves a disabled or faulted drive keeps the load clamped */
+    out->hold_valve_a_cmd = out->hold_valve_b_cmd =
+        p->load_hold_concept == SVSDP_HOLD_PVLH ? SVSDP_R(0.0) : SVSDP_R(1.0);
     out->ql_m3ps = out->qh_m3ps = out->qh_max_m3ps = SVSDP_R(0.0);
     out->q_av_ref_m3ps = out->q_bv_ref_m3ps = SVSDP_R(0.0);
 }
@@ -151,7 +202,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         const svsdp_trajectory_outputs_t tout = s->reference;
         const svsdp_trajectory_inputs_t tin = {in->dt_s};
         svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
-        sup.move_finished = !tout.moving && !s->trajectory.moving;
+        const int stopped = !tout.moving && !s->trajectory.moving;
+        advance_hold(p, s, stopped, in->dt_s);
+        sup.move_finished = stopped && s->hold_phase == SVSDP_HOLD_PHASE_OFF;
         svsdp_real x_ref = tout.x_m;
         if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
             s->dither_phase_s += in->dt_s;
@@ -164,42 +217,55 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         out->v_ref_mps = tout.v_mps;
         out->a_ref_mps2 = tout.a_mps2;
 
-        /* motion: QL */
-        svsdp_motion_inputs_t min;
-        min.x_ref_m = x_ref;
-        min.v_ref_mps = tout.v_mps;
-        min.a_ref_mps2 = tout.a_mps2;
-        min.j_ref_mps3 = tout.j_mps3;
-        min.x_m = in->x_m;
-        min.dt_s = in->dt_s;
-        svsdp_motion_outputs_t mout;
-        svsdp_motion_step(&p->motion, &p->decoupler, &s->motion, &g, &min, &mout);
-        out->kad_m3psPa = mout.kad_m3psPa;
+        out->hold_valve_a_cmd = out->hold_valve_b_cmd = hold_valve_cmd(p, s);
+        out->pL_load_Pa = s->motion.pL_load_Pa;
+        if (s->hold_phase == SVSDP_HOLD_PHASE_HELD) {
+            /* the valves hold: motor stopped, proportional valves shut, the
+             * loops' states frozen for a bumpless resume */
+            out->wm_ref_radps = SVSDP_R(0.0);
+            out->valve_a_cmd = out->valve_b_cmd = SVSDP_R(0.0);
+            out->ql_m3ps = out->qh_m3ps = out->qh_max_m3ps = SVSDP_R(0.0);
+            out->q_av_ref_m3ps = out->q_bv_ref_m3ps = SVSDP_R(0.0);
+            out->pH_ref_Pa = SVSDP_R(0.0); /* no level control while held */
+            out->kad_m3psPa = SVSDP_R(0.0);
+        } else {
+            /* motion: QL */
+            svsdp_motion_inputs_t min;
+            min.x_ref_m = x_ref;
+            min.v_ref_mps = tout.v_mps;
+            min.a_ref_mps2 = tout.a_mps2;
+            min.j_ref_mps3 = tout.j_mps3;
+            min.x_m = in->x_m;
+            min.dt_s = in->dt_s;
+            svsdp_motion_outputs_t mout;
+            svsdp_motion_step(&p->motion, &p->decoupler, &s->motion, &g, &min, &mout);
+            out->kad_m3psPa = mout.kad_m3psPa;
 
-        /* level: QH within the feasibility bound and the valve capacity */
-        svsdp_real qh_min, qh_max;
-        svsdp_controller_qh_bounds(p, &s->scm, &g, mout.ql_m3ps, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
-        svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s};
-        svsdp_level_outputs_t lout;
-        svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
+            /* level: QH within the feasibility bound and the valve capacity */
+            svsdp_real qh_min, qh_max;
+            svsdp_controller_qh_bounds(p, &s->scm, &g, mout.ql_m3ps, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
+            svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s};
+            svsdp_level_outputs_t lout;
+            svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
 
-        /* W1 and the valve inversion */
-        svsdp_w1_t w1;
-        svsdp_decoupler_w1(&p->decoupler, &s->scm, &g, mout.ql_m3ps, lout.qh_m3ps, &w1);
-        unsigned vflags = 0u;
-        out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
-        out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
-        out->wm_ref_radps = w1.wm_radps;
-        out->ql_m3ps = mout.ql_m3ps;
-        out->qh_m3ps = lout.qh_m3ps;
-        out->qh_max_m3ps = qh_max;
-        out->pH_ref_Pa = lout.pH_ref_Pa;
-        out->q_av_ref_m3ps = w1.q_av_m3ps;
-        out->q_bv_ref_m3ps = w1.q_bv_m3ps;
-        out->flags |= mout.flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID);
-        if (!svsdp_finite(out->wm_ref_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
-            ((mout.flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
-            present |= SVSDP_FAULT_CONTROL_INVALID;
+            /* W1 and the valve inversion */
+            svsdp_w1_t w1;
+            svsdp_decoupler_w1(&p->decoupler, &s->scm, &g, mout.ql_m3ps, lout.qh_m3ps, &w1);
+            unsigned vflags = 0u;
+            out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
+            out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
+            out->wm_ref_radps = w1.wm_radps;
+            out->ql_m3ps = mout.ql_m3ps;
+            out->qh_m3ps = lout.qh_m3ps;
+            out->qh_max_m3ps = qh_max;
+            out->pH_ref_Pa = lout.pH_ref_Pa;
+            out->q_av_ref_m3ps = w1.q_av_m3ps;
+            out->q_bv_ref_m3ps = w1.q_bv_m3ps;
+            out->flags |= mout.flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID);
+            if (!svsdp_finite(out->wm_ref_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
+                ((mout.flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
+                present |= SVSDP_FAULT_CONTROL_INVALID;
+            }
         }
     } else {
         if (enabled(s->supervisor.state) && present == 0u) {
@@ -210,6 +276,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         out->v_ref_mps = out->a_ref_mps2 = SVSDP_R(0.0);
         out->pH_ref_Pa = SVSDP_R(0.0);
         out->kad_m3psPa = SVSDP_R(0.0);
+        out->pL_load_Pa = s->motion.pL_load_Pa;
     }
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
@@ -219,6 +286,10 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         rest_at(p, s, in->x_m);
         out->x_ref_m = in->x_m;
     }
+    if (s->supervisor.state != SVSDP_STATE_HOLD && s->hold_phase != SVSDP_HOLD_PHASE_OPENING) {
+        s->hold_phase = SVSDP_HOLD_PHASE_OFF; /* a fault or disable ends any hold */
+    }
+    out->hold_phase = s->hold_phase;
     if (!enabled(s->supervisor.state)) {
         safe_outputs(p, out);
         if (!svsdp_finite(out->x_ref_m)) {

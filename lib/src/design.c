@@ -36,13 +36,14 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
         t->level_crossover_ratio, t->level_corner_ratio, t->level_filter_ratio, t->level_filter_damping,
         t->friction_velocity_mps, t->valve_dp_min_Pa, t->valve_capacity_margin, t->v_max_mps, t->a_max_mps2,
         t->j_max_mps3, t->following_error_max_m, t->pressure_max_Pa, t->pressure_rate_max_Paps,
-        t->position_rate_max_mps, t->pressurize_timeout_s, t->pressurize_period_s};
+        t->position_rate_max_mps, t->pressurize_timeout_s, t->pressurize_period_s, m->hold_valve_time_constant_s};
     for (size_t i = 0; i < sizeof must_be_positive / sizeof must_be_positive[0]; ++i) {
         if (!positive(must_be_positive[i])) {
             return SVSDP_E_PARAM;
         }
     }
-    if (!(m->rod_diameter_m < m->piston_diameter_m) || !svsdp_finite(m->viscous_friction_Nspm) ||
+    if (!(m->rod_diameter_m < m->piston_diameter_m) || m->load_hold_concept < SVSDP_HOLD_NONE ||
+        m->load_hold_concept > SVSDP_HOLD_PVLH || !svsdp_finite(m->viscous_friction_Nspm) ||
         !svsdp_finite(m->coulomb_friction_N) || !svsdp_finite(t->end_margin_m) ||
         !(t->end_margin_m >= SVSDP_R(0.0)) || !(SVSDP_R(2.0) * t->end_margin_m < m->stroke_m)) {
         return SVSDP_E_PARAM;
@@ -103,6 +104,9 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     const svsdp_real kp = t->motion_crossover_ratio * w_min;
     mo->position_pi.kp = kp;
     mo->position_pi.ti_s = t->motion_corner_ratio / kp;
+    /* the static load estimate takes over what the integrator would carry,
+     * at the integrator's own pace */
+    mo->load_time_constant_s = mo->position_pi.ti_s;
     mo->position_pi.out_max = ql_max / ap;
     mo->position_pi.out_min = -ql_max / ap;
 
@@ -154,6 +158,9 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     p->safe_valve_b_cmd = t->safe_valve_b_cmd;
     p->pressurize_dither_m = t->pressurize_dither_m;
     p->pressurize_period_s = t->pressurize_period_s;
+    p->load_hold_concept = m->load_hold_concept;
+    /* five time constants: the PVLH valves are within 1 % of their end */
+    p->hold_valve_settle_s = SVSDP_R(5.0) * m->hold_valve_time_constant_s;
 
     if (report != NULL) {
         report->bulk_modulus_Pa = beta;

@@ -15,10 +15,12 @@ int svsdp_motion_init(const svsdp_motion_params_t *p, svsdp_motion_state_t *stat
     if (!positive(p->bulk_modulus_Pa) || !positive(p->moving_mass_kg) || !non_negative(p->viscous_friction_Nspm) ||
         !non_negative(p->coulomb_friction_N) || !positive(p->friction_velocity_mps) ||
         !positive(p->damping_ratio) || p->damping_ratio > SVSDP_R(2.0) || !non_negative(p->drive_lag_s) ||
-        !positive(p->ql_max_m3ps)) {
+        !positive(p->ql_max_m3ps) || !positive(p->load_time_constant_s)) {
         return SVSDP_E_PARAM;
     }
     state->ql_m3ps = SVSDP_R(0.0);
+    state->pL_load_Pa = SVSDP_R(0.0);
+    state->load_known = 0;
     return svsdp_pi_init(&p->position_pi, &state->pi, SVSDP_R(0.0));
 }
 
@@ -71,8 +73,29 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     svsdp_pi_outputs_t pout;
     svsdp_pi_step(&p->position_pi, &state->pi, &pin, &pout);
 
+    /* static load: learnt at standstill, frozen while the reference moves
+     * (a move's own pressure transients are what the damping is for). At
+     * standstill friction can hold up to F_C/Ap: a pressure within that
+     * band is not taken for a load (the breakaway keeps its damping; a
+     * plain high-pass on pL worsened it), one beyond twice the band is the
+     * load in full, with a linear blend between. */
+    const svsdp_real pL_static = g->pL_Pa - pL_ff;
+    const svsdp_real band = p->coulomb_friction_N / ap;
+    const svsdp_real weight =
+        band > SVSDP_R(0.0)
+            ? svsdp_fmin(svsdp_fmax((svsdp_fabs(pL_static) - band) / band, SVSDP_R(0.0)), SVSDP_R(1.0))
+            : SVSDP_R(1.0);
+    const svsdp_real beyond = weight * pL_static;
+    if (!state->load_known) {
+        state->pL_load_Pa = beyond;
+        state->load_known = 1;
+    } else if (in->v_ref_mps == SVSDP_R(0.0) && in->a_ref_mps2 == SVSDP_R(0.0)) {
+        state->pL_load_Pa += in->dt_s / (p->load_time_constant_s + in->dt_s) * (beyond - state->pL_load_Pa);
+    }
+
     const svsdp_real v_ff = in->v_ref_mps + p->drive_lag_s * in->a_ref_mps2;
-    const svsdp_real ql = ap * (v_ff + pout.out) - kad * (g->pL_Pa - pL_ff) + cap * force_rate / ap;
+    const svsdp_real ql =
+        ap * (v_ff + pout.out) - kad * (pL_static - state->pL_load_Pa) + cap * force_rate / ap;
 
     out->flags |= pout.flags & SVSDP_FLAG_SATURATED;
     out->ql_m3ps = svsdp_saturate(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
@@ -80,6 +103,7 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     out->kad_m3psPa = kad;
     out->capacitance_m3pPa = cap;
     out->pL_ff_Pa = pL_ff;
+    out->pL_load_Pa = state->pL_load_Pa;
     out->correction_mps = pout.out;
     state->ql_m3ps = out->ql_m3ps;
 }

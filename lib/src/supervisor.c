@@ -113,8 +113,8 @@ svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *p, svs
         }
         enter(s, SVSDP_STATE_TRACKING);
         return SVSDP_REFUSAL_NONE;
-    case SVSDP_REQUEST_HOLD:
-        if (st != SVSDP_STATE_TRACKING) {
+    case SVSDP_REQUEST_HOLD: /* stop a move, or hold the load at standstill */
+        if (st != SVSDP_STATE_TRACKING && st != SVSDP_STATE_READY) {
             return SVSDP_REFUSAL_NOT_IN_THIS_STATE;
         }
         enter(s, SVSDP_STATE_HOLD);

@@ -345,6 +345,22 @@ static const cyaml_schema_field_t plant_drive_fields[] = {
     QUANTITY(plant_drive_doc_t, torque_constant),
     CYAML_FIELD_END};
 
+static const cyaml_strval_t load_hold_concept_strings[] = {
+    {"none", SVSDP_PLANT_HOLD_NONE}, {"pocv", SVSDP_PLANT_HOLD_POCV}, {"pvlh", SVSDP_PLANT_HOLD_PVLH}};
+
+typedef struct {
+    int concept;
+    quantity_t *valve_flow_coefficient, *valve_time_constant, *valve_seat_overlap, *pilot_ratio;
+} plant_load_hold_doc_t;
+
+static const cyaml_schema_field_t plant_load_hold_fields[] = {
+    CHOICE(plant_load_hold_doc_t, concept, load_hold_concept_strings),
+    QUANTITY(plant_load_hold_doc_t, valve_flow_coefficient),
+    QUANTITY(plant_load_hold_doc_t, valve_time_constant),
+    QUANTITY(plant_load_hold_doc_t, valve_seat_overlap),
+    QUANTITY(plant_load_hold_doc_t, pilot_ratio),
+    CYAML_FIELD_END};
+
 typedef struct {
     quantity_t *step;
 } plant_integration_doc_t;
@@ -362,6 +378,7 @@ typedef struct {
     plant_relief_valves_doc_t *relief_valves;
     plant_valve_doc_t *valve;
     plant_drive_doc_t *drive;
+    plant_load_hold_doc_t *load_hold;
     plant_integration_doc_t *integration;
 } plant_doc_t;
 
@@ -374,6 +391,7 @@ static const cyaml_schema_field_t plant_fields[] = {
     SECTION(plant_doc_t, relief_valves, plant_relief_valves_fields),
     SECTION(plant_doc_t, valve, plant_valve_fields),
     SECTION(plant_doc_t, drive, plant_drive_fields),
+    SECTION(plant_doc_t, load_hold, plant_load_hold_fields),
     SECTION(plant_doc_t, integration, plant_integration_fields),
     CYAML_FIELD_END};
 
@@ -1230,6 +1248,9 @@ static int load_plant(const reader_t *rd, svsdp_plant_params_t *params, svsdp_pl
             store(&rule, params, v);
         }
     }
+    if (rc == 0) {
+        params->load_hold_concept = ((const plant_doc_t *)doc)->load_hold->concept;
+    }
     free_doc(rd, &cc, doc);
     if (rc == 0) {
         char msg[256];
@@ -1280,6 +1301,8 @@ static void fill_model(svsdp_design_model_t *m, const svsdp_plant_params_t *p, c
     m->drive_natural_frequency_radps = (svsdp_real)p->drive_natural_frequency_radps;
     m->drive_damping = (svsdp_real)p->drive_damping;
     m->drive_speed_limit_radps = (svsdp_real)p->drive_speed_limit_radps;
+    m->load_hold_concept = p->load_hold_concept; /* SVSDP_PLANT_HOLD_* and SVSDP_HOLD_* share values */
+    m->hold_valve_time_constant_s = (svsdp_real)p->hold_valve_time_constant_s;
 }
 
 /* ------------------------------------------------------------------------

@@ -40,6 +40,8 @@ typedef struct {
     double wm_ref_radps;     /* speed reference */
     double valve_a_cmd;      /* [0, 1] */
     double valve_b_cmd;      /* [0, 1] */
+    double hold_valve_a_cmd; /* PVLH load-hold valves, [0, 1] (1 open) */
+    double hold_valve_b_cmd;
     int state;               /* svsdp_state_t, for the heartbeat frame */
     unsigned faults;         /* latched SVSDP_FAULT_* */
     uint32_t cycle;          /* cycle counter, for the heartbeat frame */

@@ -273,11 +273,16 @@ void rt_run(rt_runtime_t *rt) {
         o.wm_ref_radps = rt->out.wm_ref_radps;
         o.valve_a_cmd = rt->out.valve_a_cmd;
         o.valve_b_cmd = rt->out.valve_b_cmd;
+        o.hold_valve_a_cmd = rt->out.hold_valve_a_cmd;
+        o.hold_valve_b_cmd = rt->out.hold_valve_b_cmd;
         if (stopping) {
             const double left = 1.0 - (double)(wake_ns - stop_ns) / (double)(ramp_ns > 0 ? ramp_ns : 1);
             o.wm_ref_radps *= left > 0.0 ? left : 0.0;
             o.valve_a_cmd = rt->params.safe_valve_a_cmd;
             o.valve_b_cmd = rt->params.safe_valve_b_cmd;
+            if (rt->params.load_hold_concept == SVSDP_HOLD_PVLH) {
+                o.hold_valve_a_cmd = o.hold_valve_b_cmd = 0.0; /* the load stays clamped */
+            }
         }
         o.state = rt->out.state;
         o.faults = rt->out.faults;

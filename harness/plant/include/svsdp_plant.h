@@ -89,9 +89,24 @@ typedef struct {
     double drive_torque_limit_Nm;
     double drive_winding_resistance_ohm;
     double drive_torque_constant_NmpA;
+    /* load-hold valves between the manifold and each chamber (docs
+     * "Load hold"); used when load_hold_concept is not NONE */
+    double hold_valve_flow_coefficient;   /* m^3/(s Pa^0.5), fully open */
+    double hold_valve_time_constant_s;    /* PVLH spool lag (first order) */
+    double hold_valve_seat_overlap;       /* PVLH spool travel before the seat lifts, 1 */
+    double hold_pilot_ratio;              /* POCV pilot area ratio, 1 */
     /* integration */
     double integration_step_s;        /* the step the harness uses */
+    /* not in the parameter table (not a quantity): which load-hold valves
+     * are fitted, SVSDP_PLANT_HOLD_*; YAML load_hold.concept none|pocv|pvlh */
+    int load_hold_concept;
 } svsdp_plant_params_t;
+
+enum {
+    SVSDP_PLANT_HOLD_NONE = 0,  /* chambers connected straight to the manifold */
+    SVSDP_PLANT_HOLD_POCV = 1,  /* pilot-operated check valves, piloted cross-wise */
+    SVSDP_PLANT_HOLD_PVLH = 2   /* proportional load-hold valves, commanded */
+};
 
 /* One row of the parameter table: the YAML key, its unit, its valid range
  * (inclusive) and where it sits in svsdp_plant_params_t. */
@@ -124,6 +139,9 @@ typedef struct {
     double valve_a_cmd;    /* AV command, 1, [0, 1] (clamped, flagged) */
     double valve_b_cmd;    /* BV command, 1, [0, 1] (clamped, flagged) */
     double load_force_N;   /* external force, positive against extension */
+    double hold_valve_a_cmd; /* PVLH valve A opening command, 1, [0, 1]
+                                (clamped, flagged); ignored unless PVLH */
+    double hold_valve_b_cmd; /* PVLH valve B, as A */
 } svsdp_plant_inputs_t;
 
 /* Outputs, recomputed by reset and by every successful step. Flows in m^3/s
@@ -150,7 +168,16 @@ typedef struct {
     double friction_force_N;
     double pump_torque_Nm;   /* T_p, eq. 28-29 */
     double motor_torque_Nm;  /* J w' + T_p */
-    double copper_loss_W;    /* eq. 30-31 */
+    double copper_loss_W;    /* eq. 30-31: 3 R_w (T_m / k_t)^2 */
+    double pump_power_W;     /* eq. 32: T_p w */
+    double electrical_power_W; /* input estimate: T_m w + copper loss */
+    double load_force_N;     /* the external force held over the step */
+    double hydraulic_output_power_W; /* xdot * load force */
+    double p_line_a_Pa, p_line_b_Pa; /* manifold side of the load-hold
+                                        valves (= pA, pB without them) */
+    double q_hold_a_m3ps;    /* line A -> chamber A through its hold valve */
+    double q_hold_b_m3ps;    /* line B -> chamber B */
+    double hold_a_opening, hold_b_opening; /* 1 (1 without hold valves) */
     double beta_a_Pa, beta_b_Pa; /* effective bulk moduli */
     /* flags of the last step: 1 when the condition occurred */
     int speed_ref_clamped;
@@ -159,13 +186,15 @@ typedef struct {
     int end_stop_contact;
 } svsdp_plant_outputs_t;
 
-#define SVSDP_PLANT_NSTATE 11
+#define SVSDP_PLANT_NSTATE 15
 
 /* Mutable state. Section "integrated": the ODE state; "counters": totals
  * since reset; "out": computed from the state by reset/step. */
 typedef struct {
     double t_s;
-    /* integrated: x, v, pA, pB, pm2, yA, yA', yB, yB', w, a */
+    /* integrated: x, v, pA, pB, pm2, yA, yA', yB, yB', w, a, then the
+     * load-hold line pressures pLA, pLB (algebraic: solved, stored) and
+     * the PVLH openings hA, hB */
     double s[SVSDP_PLANT_NSTATE];
     /* counters */
     long steps;
@@ -177,7 +206,8 @@ typedef struct {
 enum {
     SVSDP_PLANT_X = 0, SVSDP_PLANT_V, SVSDP_PLANT_PA, SVSDP_PLANT_PB,
     SVSDP_PLANT_PM2, SVSDP_PLANT_YA, SVSDP_PLANT_YA_DOT, SVSDP_PLANT_YB,
-    SVSDP_PLANT_YB_DOT, SVSDP_PLANT_W, SVSDP_PLANT_A
+    SVSDP_PLANT_YB_DOT, SVSDP_PLANT_W, SVSDP_PLANT_A, SVSDP_PLANT_PLA,
+    SVSDP_PLANT_PLB, SVSDP_PLANT_HA, SVSDP_PLANT_HB
 };
 
 /* Validate params and build the model. On SVSDP_PLANT_E_PARAM a message

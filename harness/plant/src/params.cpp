@@ -60,6 +60,10 @@ const svsdp_plant_param_info_t kTable[] = {
     ROW("drive.torque_limit", "N*m", 0.1, 1e4, drive_torque_limit_Nm),
     ROW("drive.winding_resistance", "ohm", 1e-3, 100.0, drive_winding_resistance_ohm),
     ROW("drive.torque_constant", "N*m/A", 1e-3, 100.0, drive_torque_constant_NmpA),
+    ROW("load_hold.valve_flow_coefficient", "m^3/(s*Pa^0.5)", 1e-9, 1e-3, hold_valve_flow_coefficient),
+    ROW("load_hold.valve_time_constant", "s", 1e-4, 1.0, hold_valve_time_constant_s),
+    ROW("load_hold.valve_seat_overlap", "1", 0.0, 0.5, hold_valve_seat_overlap),
+    ROW("load_hold.pilot_ratio", "1", 1.0, 20.0, hold_pilot_ratio),
     ROW("integration.step", "s", 1e-7, SVSDP_PLANT_MAX_STEP_S, integration_step_s),
 };
 #undef ROW
@@ -121,6 +125,9 @@ extern "C" int svsdp_plant_create(svsdp_plant_model_t *model,
         if (table[i] <= table[i - 1])
             return fail(err, err_size, "plant parameter '%s' = %g (1) at command %g is not above the previous point (must increase strictly)",
                         "valve.opening_at_command", table[i], 0.1 * i);
+    if (p.load_hold_concept < SVSDP_PLANT_HOLD_NONE || p.load_hold_concept > SVSDP_PLANT_HOLD_PVLH)
+        return fail(err, err_size, "plant parameter '%s' = %d is not one of 0 (none), 1 (pocv), 2 (pvlh)",
+                    "load_hold.concept", p.load_hold_concept);
     model->p = p;
     const double pi = 3.14159265358979323846;
     model->area_a_m2 = pi / 4.0 * p.piston_diameter_m * p.piston_diameter_m;

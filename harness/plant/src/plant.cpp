@@ -12,7 +12,7 @@ using State = Eigen::Matrix<double, SVSDP_PLANT_NSTATE, 1>;
 
 // Inputs after clamping, with the flags that clamping raised.
 struct Held {
-    double w_cmd, u_a, u_b, f_ext;
+    double w_cmd, u_a, u_b, f_ext, h_a, h_b;
     bool speed_clamped, valve_clamped;
 };
 
@@ -21,15 +21,130 @@ Held hold_inputs(const svsdp_plant_params_t &p, const svsdp_plant_inputs_t &in) 
     h.w_cmd = std::clamp(in.wm_ref_radps, -p.drive_speed_limit_radps, p.drive_speed_limit_radps);
     h.u_a = std::clamp(in.valve_a_cmd, 0.0, 1.0);
     h.u_b = std::clamp(in.valve_b_cmd, 0.0, 1.0);
+    h.h_a = std::clamp(in.hold_valve_a_cmd, 0.0, 1.0);
+    h.h_b = std::clamp(in.hold_valve_b_cmd, 0.0, 1.0);
     h.f_ext = in.load_force_N;
     h.speed_clamped = h.w_cmd != in.wm_ref_radps;
-    h.valve_clamped = h.u_a != in.valve_a_cmd || h.u_b != in.valve_b_cmd;
+    h.valve_clamped = h.u_a != in.valve_a_cmd || h.u_b != in.valve_b_cmd ||
+                      h.h_a != in.hold_valve_a_cmd || h.h_b != in.hold_valve_b_cmd;
     return h;
+}
+
+// Root of a strictly decreasing f (a node's net inflow against its
+// pressure) at or above the floor: bracket around the guess, then Illinois
+// regula falsi. At the floor with outflow still winning, the node sits at
+// the floor (cavitation), as the chambers do.
+template <class F>
+double solve_node(F f, double guess, double p_floor) {
+    double lo = std::max(guess - 1e4, p_floor), hi = guess + 1e4;
+    double flo = f(lo), fhi = f(hi);
+    for (double span = 2e4; flo < 0.0; span *= 2.0) {
+        if (lo <= p_floor) return p_floor;
+        hi = lo;
+        fhi = flo;
+        lo = std::max(lo - span, p_floor);
+        flo = f(lo);
+    }
+    for (double span = 2e4; fhi > 0.0 && hi < 1e9; span *= 2.0) {
+        lo = hi;
+        flo = fhi;
+        hi += span;
+        fhi = f(hi);
+    }
+    double c = lo;
+    int side = 0;
+    for (int i = 0; i < 100 && hi - lo > 1e-3 && flo != 0.0; ++i) {
+        c = (lo * fhi - hi * flo) / (fhi - flo);
+        const double fc = f(c);
+        if (fc > 0.0) {
+            lo = c;
+            flo = fc;
+            if (side == 1) fhi *= 0.5;
+            side = 1;
+        } else if (fc < 0.0) {
+            hi = c;
+            fhi = fc;
+            if (side == -1) flo *= 0.5;
+            side = -1;
+        } else {
+            return c;
+        }
+    }
+    return flo == 0.0 ? lo : c;
+}
+
+// Opening of a load-hold valve, 1. PVLH: from its spool state. POCV: a check
+// valve (free flow line -> chamber) that the other line's pressure also
+// opens once ratio * (p_pilot - pT) beats the chamber pressure on the seat.
+double hold_opening(const svsdp_plant_params_t &p, double spool, double p_line, double p_ch, double p_pilot) {
+    if (p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH) {
+        // a seat valve: shut (no leakage) until the spool has travelled the overlap
+        const double overlap = p.hold_valve_seat_overlap;
+        return std::clamp((spool - overlap) / (1.0 - overlap), 0.0, 1.0);
+    }
+    const double pT = p.tank_pressure_Pa;
+    const double piloted = svsdp::check_opening(p, p.hold_pilot_ratio * (p_pilot - pT) - (p_ch - pT));
+    return std::max(svsdp::check_opening(p, p_line - p_ch), piloted);
+}
+
+double hold_flow(const svsdp_plant_params_t &p, double opening, double p_line, double p_ch) {
+    return opening > 0.0
+        ? p.hold_valve_flow_coefficient * opening * svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa) : 0.0;
+}
+
+// The manifold-side flows of each chamber's line at line pressure pl: what
+// reaches the chamber directly without hold valves, or flows through the
+// hold valve with them.
+struct Lines {
+    const svsdp_plant_model_t &m;
+    const State &s;
+    double q_cvap21;
+
+    double open_a() const { return svsdp::valve_opening(m.p, s[SVSDP_PLANT_YA]); }
+    double open_b() const { return svsdp::valve_opening(m.p, s[SVSDP_PLANT_YB]); }
+    double valve_flow(double open, double pl) const {
+        return open > 0.0
+            ? m.p.valve_flow_coefficient * open * svsdp::sqrt_reg(pl - m.p.tank_pressure_Pa, m.p.valve_laminar_pressure_Pa)
+            : 0.0;
+    }
+    // P1 + CVAP21 + ACVA - AV - RVA, into the chamber A side
+    double net_a(double pl, double open) const {
+        const svsdp_plant_params_t &p = m.p;
+        const double pT = p.tank_pressure_Pa;
+        return p.p1_displacement_m3prad * s[SVSDP_PLANT_W] - p.p1_leakage_m3psPa * (pl - pT) + q_cvap21 +
+               svsdp::check_flow(p, pT - pl) - valve_flow(open, pl) - svsdp::relief_flow(p, pl - pT);
+    }
+    // -P3 + ACVB - BV - RVB, into the chamber B side
+    double net_b(double pl, double open) const {
+        const svsdp_plant_params_t &p = m.p;
+        const double pT = p.tank_pressure_Pa;
+        return -(p.p3_displacement_m3prad * s[SVSDP_PLANT_W] + p.p3_leakage_m3psPa * (pl - pT)) +
+               svsdp::check_flow(p, pT - pl) - valve_flow(open, pl) - svsdp::relief_flow(p, pl - pT);
+    }
+    // Line pressures where the flows balance the hold valve flow.
+    void solve(double p_floor, double &pla, double &plb) const {
+        const svsdp_plant_params_t &p = m.p;
+        const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB];
+        const double oa = open_a(), ob = open_b();
+        const double pilot_a = s[SVSDP_PLANT_PLB], pilot_b = s[SVSDP_PLANT_PLA];
+        pla = solve_node([&](double pl) {
+            return net_a(pl, oa) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HA], pl, pA, pilot_a), pl, pA);
+        }, s[SVSDP_PLANT_PLA], p_floor);
+        plb = solve_node([&](double pl) {
+            return net_b(pl, ob) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HB], pl, pB, pilot_b), pl, pB);
+        }, s[SVSDP_PLANT_PLB], p_floor);
+    }
+};
+
+double vapour_floor(const svsdp_plant_params_t &p) {
+    return p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
 }
 
 // Right-hand side for the RK4 part; the manifold pressure is held (its
 // derivative is 0 here) and so is the CVAP21 flow q_cvap21 from the manifold
-// solve. When out is given, every flow and force is written to it.
+// solve. With load-hold valves the two line nodes are solved at every
+// evaluation (algebraic: no volume of their own). When out is given, every
+// flow and force is written to it.
 void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
                 double q_cvap21, State &ds, svsdp_plant_outputs_t *out) {
     const svsdp_plant_params_t &p = m.p;
@@ -38,20 +153,16 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const double w = s[SVSDP_PLANT_W], a = s[SVSDP_PLANT_A];
     const double pT = p.tank_pressure_Pa;
     const double Ap = m.area_a_m2, Ar = m.area_b_m2;
+    const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
 
-    const double q_p1 = p.p1_displacement_m3prad * w - p.p1_leakage_m3psPa * (pA - pT);
-    const double q_p2 = p.p2_displacement_m3prad * w - p.p2_leakage_m3psPa * (pm2 - pT);
-    const double q_p3 = p.p3_displacement_m3prad * w + p.p3_leakage_m3psPa * (pB - pT);
-    const double q_acva = svsdp::check_flow(p, pT - pA);
-    const double q_acvb = svsdp::check_flow(p, pT - pB);
-    const double q_rva = svsdp::relief_flow(p, pA - pT);
-    const double q_rvb = svsdp::relief_flow(p, pB - pT);
-    const double open_a = svsdp::valve_opening(p, s[SVSDP_PLANT_YA]);
-    const double open_b = svsdp::valve_opening(p, s[SVSDP_PLANT_YB]);
-    const double q_av = open_a > 0.0
-        ? p.valve_flow_coefficient * open_a * svsdp::sqrt_reg(pA - pT, p.valve_laminar_pressure_Pa) : 0.0;
-    const double q_bv = open_b > 0.0
-        ? p.valve_flow_coefficient * open_b * svsdp::sqrt_reg(pB - pT, p.valve_laminar_pressure_Pa) : 0.0;
+    const Lines lines{m, s, q_cvap21};
+    double pla = pA, plb = pB;
+    if (hold) lines.solve(vapour_floor(p), pla, plb);
+    const double open_a = lines.open_a(), open_b = lines.open_b();
+    const double hold_open_a = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA, s[SVSDP_PLANT_PLB]) : 1.0;
+    const double hold_open_b = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB, s[SVSDP_PLANT_PLA]) : 1.0;
+    const double q_into_a = hold ? hold_flow(p, hold_open_a, pla, pA) : lines.net_a(pA, open_a);
+    const double q_into_b = hold ? hold_flow(p, hold_open_b, plb, pB) : lines.net_b(pB, open_b);
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
@@ -63,10 +174,10 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const double acc = (pA * Ap - pB * Ar - f_fric - h.f_ext + f_stop) / p.moving_mass_kg;
 
     // Drive: second-order speed loop, acceleration bounded by its own limit
-    // and by the torque left after the pump load.
+    // and by the torque left after the pump load (the pumps see the lines).
     const double J = p.drive_inertia_kgm2;
-    const double t_pump = p.p1_displacement_m3prad * (pA - pT) + p.p2_displacement_m3prad * (pm2 - pT) -
-                          p.p3_displacement_m3prad * (pB - pT);
+    const double t_pump = p.p1_displacement_m3prad * (pla - pT) + p.p2_displacement_m3prad * (pm2 - pT) -
+                          p.p3_displacement_m3prad * (plb - pT);
     const double a_hi = std::min(p.drive_acceleration_limit_radps2, (p.drive_torque_limit_Nm - t_pump) / J);
     const double a_lo = std::min(a_hi, std::max(-p.drive_acceleration_limit_radps2,
                                                 (-p.drive_torque_limit_Nm - t_pump) / J));
@@ -78,8 +189,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const double wv = p.valve_natural_frequency_radps, zv = p.valve_damping;
     ds[SVSDP_PLANT_X] = v;
     ds[SVSDP_PLANT_V] = acc;
-    ds[SVSDP_PLANT_PA] = beta_a / VA * (q_p1 + q_cvap21 + q_acva - q_av - q_rva - q_leak - Ap * v);
-    ds[SVSDP_PLANT_PB] = beta_b / VB * (-q_p3 + q_acvb - q_bv - q_rvb + q_leak + Ar * v);
+    ds[SVSDP_PLANT_PA] = beta_a / VA * (q_into_a - q_leak - Ap * v);
+    ds[SVSDP_PLANT_PB] = beta_b / VB * (q_into_b + q_leak + Ar * v);
     ds[SVSDP_PLANT_PM2] = 0.0;
     ds[SVSDP_PLANT_YA] = s[SVSDP_PLANT_YA_DOT];
     ds[SVSDP_PLANT_YA_DOT] = wv * wv * (h.u_a - s[SVSDP_PLANT_YA]) - 2.0 * zv * wv * s[SVSDP_PLANT_YA_DOT];
@@ -87,6 +198,11 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     ds[SVSDP_PLANT_YB_DOT] = wv * wv * (h.u_b - s[SVSDP_PLANT_YB]) - 2.0 * zv * wv * s[SVSDP_PLANT_YB_DOT];
     ds[SVSDP_PLANT_W] = w_dot;
     ds[SVSDP_PLANT_A] = a_dot;
+    ds[SVSDP_PLANT_PLA] = 0.0;
+    ds[SVSDP_PLANT_PLB] = 0.0;
+    const bool pvlh = p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH;
+    ds[SVSDP_PLANT_HA] = pvlh ? (h.h_a - s[SVSDP_PLANT_HA]) / p.hold_valve_time_constant_s : 0.0;
+    ds[SVSDP_PLANT_HB] = pvlh ? (h.h_b - s[SVSDP_PLANT_HB]) / p.hold_valve_time_constant_s : 0.0;
 
     if (!out) return;
     out->x_m = x;
@@ -97,17 +213,17 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->pm2_Pa = pm2;
     out->wm_radps = w;
     out->wm_dot_radps2 = w_dot;
-    out->q_p1_m3ps = q_p1;
-    out->q_p2_m3ps = q_p2;
-    out->q_p3_m3ps = q_p3;
+    out->q_p1_m3ps = p.p1_displacement_m3prad * w - p.p1_leakage_m3psPa * (pla - pT);
+    out->q_p2_m3ps = p.p2_displacement_m3prad * w - p.p2_leakage_m3psPa * (pm2 - pT);
+    out->q_p3_m3ps = p.p3_displacement_m3prad * w + p.p3_leakage_m3psPa * (plb - pT);
     out->q_cvap21_m3ps = q_cvap21;
     out->q_cvt2_m3ps = svsdp::check_flow(p, pT - pm2);
-    out->q_acva_m3ps = q_acva;
-    out->q_acvb_m3ps = q_acvb;
-    out->q_rva_m3ps = q_rva;
-    out->q_rvb_m3ps = q_rvb;
-    out->q_av_m3ps = q_av;
-    out->q_bv_m3ps = q_bv;
+    out->q_acva_m3ps = svsdp::check_flow(p, pT - pla);
+    out->q_acvb_m3ps = svsdp::check_flow(p, pT - plb);
+    out->q_rva_m3ps = svsdp::relief_flow(p, pla - pT);
+    out->q_rvb_m3ps = svsdp::relief_flow(p, plb - pT);
+    out->q_av_m3ps = lines.valve_flow(open_a, pla);
+    out->q_bv_m3ps = lines.valve_flow(open_b, plb);
     out->q_leak_ab_m3ps = q_leak;
     out->valve_a_opening = open_a;
     out->valve_b_opening = open_b;
@@ -116,6 +232,16 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->motor_torque_Nm = J * w_dot + t_pump;
     const double current_A = out->motor_torque_Nm / p.drive_torque_constant_NmpA;
     out->copper_loss_W = 3.0 * p.drive_winding_resistance_ohm * current_A * current_A;
+    out->pump_power_W = t_pump * w;
+    out->electrical_power_W = out->motor_torque_Nm * w + out->copper_loss_W;
+    out->load_force_N = h.f_ext;
+    out->hydraulic_output_power_W = v * h.f_ext;
+    out->p_line_a_Pa = pla;
+    out->p_line_b_Pa = plb;
+    out->q_hold_a_m3ps = q_into_a;
+    out->q_hold_b_m3ps = q_into_b;
+    out->hold_a_opening = hold_open_a;
+    out->hold_b_opening = hold_open_b;
     out->beta_a_Pa = beta_a;
     out->beta_b_Pa = beta_b;
     out->drive_limited = (a > a_hi || a < a_lo) ? 1 : 0;
@@ -165,7 +291,8 @@ void finish_outputs(const svsdp_plant_model_t &m, svsdp_plant_state_t &st, const
 
 bool all_finite(const svsdp_plant_inputs_t &in) {
     return std::isfinite(in.wm_ref_radps) && std::isfinite(in.valve_a_cmd) &&
-           std::isfinite(in.valve_b_cmd) && std::isfinite(in.load_force_N);
+           std::isfinite(in.valve_b_cmd) && std::isfinite(in.load_force_N) &&
+           std::isfinite(in.hold_valve_a_cmd) && std::isfinite(in.hold_valve_b_cmd);
 }
 
 }  // namespace
@@ -178,7 +305,7 @@ extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_s
                                  double x_m, double pA_Pa, double pB_Pa) {
     if (!model || !state) return SVSDP_PLANT_E_NULL;
     const svsdp_plant_params_t &p = model->p;
-    const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
+    const double p_floor = vapour_floor(p);
     if (!(x_m >= 0.0 && x_m <= p.stroke_m) || !(pA_Pa >= p_floor && pA_Pa < 1e9) ||
         !(pB_Pa >= p_floor && pB_Pa < 1e9))
         return SVSDP_PLANT_E_INPUT;
@@ -187,11 +314,15 @@ extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_s
     s[SVSDP_PLANT_PA] = pA_Pa;
     s[SVSDP_PLANT_PB] = pB_Pa;
     s[SVSDP_PLANT_PM2] = p.tank_pressure_Pa;
+    s[SVSDP_PLANT_PLA] = pA_Pa;  // lines start at their chamber's pressure,
+    s[SVSDP_PLANT_PLB] = pB_Pa;  // PVLH valves open
+    s[SVSDP_PLANT_HA] = 1.0;
+    s[SVSDP_PLANT_HB] = 1.0;
     state->t_s = 0.0;
     state->steps = 0;
     state->cavitation_events = 0;
     Eigen::Map<State>(state->s) = s;
-    const svsdp_plant_inputs_t rest = {0.0, 0.0, 0.0, 0.0};
+    const svsdp_plant_inputs_t rest = {0.0, 0.0, 0.0, 0.0, 1.0, 1.0};
     const Held h = hold_inputs(p, rest);
     finish_outputs(*model, *state, s, h, svsdp::check_flow(p, s[SVSDP_PLANT_PM2] - pA_Pa));
     return SVSDP_PLANT_OK;
@@ -210,9 +341,11 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
 
     State s = Eigen::Map<const State>(state->s);
-    const double pm2 = solve_manifold(*model, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_PA], s[SVSDP_PLANT_W],
-                                      dt_s, p_floor);
-    const double q_cvap21 = svsdp::check_flow(p, pm2 - s[SVSDP_PLANT_PA]);
+    // CVAP21 delivers into line A: the chamber itself without hold valves
+    const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
+    const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
+    const double pm2 = solve_manifold(*model, s[SVSDP_PLANT_PM2], p_port_a, s[SVSDP_PLANT_W], dt_s, p_floor);
+    const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
     State k1, k2, k3, k4;
@@ -229,6 +362,15 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
             s[i] = p_floor;
             ++cavitation;
         }
+    }
+    // the line pressures at the end of the step: the next manifold solve
+    // and the POCV pilots start from them
+    if (hold) {
+        const State end = s;
+        Lines{*model, end, q_cvap21}.solve(p_floor, s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]);
+    } else {
+        s[SVSDP_PLANT_PLA] = s[SVSDP_PLANT_PA];
+        s[SVSDP_PLANT_PLB] = s[SVSDP_PLANT_PB];
     }
     Eigen::Map<State>(state->s) = s;
     state->t_s += dt_s;

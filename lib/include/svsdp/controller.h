@@ -10,8 +10,24 @@
  *
  * In DISABLED and FAULT the outputs are the safe ones (zero speed, the safe
  * valve commands), from the very cycle the state is entered. The position
- * integrator is never reset by a mode change: while a load is held it
- * carries the load pressure. Gains come from svsdp_design (svsdp/design.h).
+ * integrator is never reset by a mode change. Gains come from svsdp_design
+ * (svsdp/design.h).
+ *
+ * Load hold (HOLD state, paper section 9; docs/control.md "Load hold"), by
+ * the load-hold valves the drive has (load_hold_concept):
+ *   NONE  the position loop holds the load with the pumps (the motor
+ *         carries the load torque: about 600 W at 20 kN);
+ *   POCV  once the stop has finished, the motor goes to zero speed and both
+ *         proportional valves close; the pilot-operated check valves close
+ *         as the lines lose pressure and trap the chambers. RESUME restarts
+ *         the loops from their held states (the integrators are frozen, not
+ *         reset), so the reference does not jump;
+ *   PVLH  once the stop has finished, the position loop keeps holding while
+ *         the load-hold valves close (hold_valve_settle_s), then the motor
+ *         stops and both proportional valves close (HELD). RESUME opens the
+ *         load-hold valves first with the loops running from their frozen
+ *         states and starts the move only when they are open. In DISABLED
+ *         and FAULT the load-hold valves are closed: the load stays clamped.
  * Cost: O(1) per step; see `make bench` for instructions per step.
  */
 #ifndef SVSDP_CONTROLLER_H
@@ -37,7 +53,20 @@ typedef struct {
     svsdp_real safe_valve_b_cmd;
     svsdp_real pressurize_dither_m;      /* amplitude of the pressurizing motion, >= 0 */
     svsdp_real pressurize_period_s;      /* its period, > 0 */
+    int load_hold_concept;               /* svsdp_hold_concept_t */
+    svsdp_real hold_valve_settle_s;      /* time the PVLH valves need to close or open, > 0 */
 } svsdp_controller_params_t;
+
+/* Which load-hold valves the drive has (configs/plant.yaml load_hold.concept). */
+typedef enum { SVSDP_HOLD_NONE = 0, SVSDP_HOLD_POCV = 1, SVSDP_HOLD_PVLH = 2 } svsdp_hold_concept_t;
+
+/* Where a load hold is (controller outputs hold_phase). */
+typedef enum {
+    SVSDP_HOLD_PHASE_OFF = 0,      /* not holding with valves (or concept NONE) */
+    SVSDP_HOLD_PHASE_CLOSING = 1,  /* PVLH valves closing, the loops still hold */
+    SVSDP_HOLD_PHASE_HELD = 2,     /* the valves hold; motor at zero speed */
+    SVSDP_HOLD_PHASE_OPENING = 3   /* PVLH valves opening before the move resumes */
+} svsdp_hold_phase_t;
 
 typedef struct {
     svsdp_scm_state_t scm;
@@ -50,6 +79,8 @@ typedef struct {
     svsdp_real resume_target_m;          /* target of the move a HOLD interrupted */
     svsdp_real dither_phase_s;
     svsdp_real last_x_ref_m;             /* last cycle's reference, for the following error */
+    int hold_phase;                      /* svsdp_hold_phase_t */
+    svsdp_real hold_timer_s;             /* time in CLOSING or OPENING */
 } svsdp_controller_state_t;
 
 typedef struct {
@@ -64,12 +95,15 @@ typedef struct {
     /* actuator commands */
     svsdp_real wm_ref_radps;
     svsdp_real valve_a_cmd, valve_b_cmd;     /* [0, 1] */
+    svsdp_real hold_valve_a_cmd, hold_valve_b_cmd; /* PVLH openings, [0, 1]; 1 for other concepts */
     /* what the controller did (telemetry) */
     svsdp_real x_ref_m, v_ref_mps, a_ref_mps2;
     svsdp_real pL_Pa, pH_Pa, pH_ref_Pa;
     svsdp_real ql_m3ps, qh_m3ps, qh_max_m3ps;
     svsdp_real q_av_ref_m3ps, q_bv_ref_m3ps;
     svsdp_real kad_m3psPa, h;
+    svsdp_real pL_load_Pa;                   /* static load pressure estimate (motion) */
+    int hold_phase;                          /* svsdp_hold_phase_t */
     int state;                               /* svsdp_state_t */
     unsigned faults;                         /* latched SVSDP_FAULT_* */
     int refusal;                             /* svsdp_refusal_t of this cycle's request */

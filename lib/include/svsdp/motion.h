@@ -3,15 +3,24 @@
  * load-pressure feed-forward (docs/control.md).
  *
  *   QL = Ap (v_ref + tau a_ref + PI(x_ref - x))             velocity feed-forward + position PI
- *        - Kad(x) (pL - pL_ff) + C_L(x) d(pL_ff)/dt          damping, load feed-forward
+ *        - Kad(x) (pL - pL_ff - pL_load) + C_L(x) d(pL_ff)/dt   damping, load feed-forward
  *   pL_ff = (m a_ref + Bv v_ref + F_C tanh(v_ref / v_eps)) / Ap
+ *   pL_load: estimate of the static load pressure (an external force such
+ *            as a 20 kN weight): pL - pL_ff once it is beyond what Coulomb
+ *            friction can hold (none within F_C/Ap, all beyond 2 F_C/Ap,
+ *            blended between), low-passed with time constant
+ *            tau_load while the reference stands still, frozen while it
+ *            moves, set from the first measurement.
  *
  * Kad(x) gives the load-pressure loop the damping ratio zeta at the measured
  * position (scheduled, since the hydraulic stiffness triples from mid stroke
  * to the short-stroke end); C_L(x) = H VA / (beta (alpha + H)) is the
  * load-pressure capacitance. tau advances the feed-forward by the drive's
  * lag. The PI output is a velocity correction (m/s); its integrator carries
- * any static load (Kad pL) and is never reset by the controller.
+ * the leakage and is never reset by the controller. Without pL_load the
+ * damping term would ask Kad pL for a static load (1.3e-3 m^3/s at 20 kN,
+ * more than the pumps deliver): the damping is meant for the load-pressure
+ * dynamics only, so it acts on the deviation from the static load.
  * Cost: O(1), one sqrt and one tanh per step.
  */
 #ifndef SVSDP_MOTION_H
@@ -30,12 +39,15 @@ typedef struct {
     svsdp_real damping_ratio;        /* zeta of the load-pressure loop, (0, 2] */
     svsdp_real drive_lag_s;          /* tau, >= 0 */
     svsdp_real ql_max_m3ps;          /* |QL| limit (the speed limit as flow), > 0 */
+    svsdp_real load_time_constant_s; /* tau_load of the static load estimate, > 0 */
     svsdp_pi_params_t position_pi;   /* kp in 1/s, ti_s, limits in m/s */
 } svsdp_motion_params_t;
 
 typedef struct {
     svsdp_pi_state_t pi;
     svsdp_real ql_m3ps;              /* last output, held on invalid input */
+    svsdp_real pL_load_Pa;           /* static load pressure estimate */
+    int load_known;                  /* 0 until the first valid step */
 } svsdp_motion_state_t;
 
 typedef struct {
@@ -50,6 +62,7 @@ typedef struct {
     svsdp_real kad_m3psPa;           /* scheduled Kad */
     svsdp_real capacitance_m3pPa;    /* C_L at x */
     svsdp_real pL_ff_Pa;             /* load-pressure feed-forward */
+    svsdp_real pL_load_Pa;           /* static load pressure estimate */
     svsdp_real correction_mps;       /* PI output */
     unsigned flags;                  /* SATURATED (ql or PI), INPUT_INVALID */
 } svsdp_motion_outputs_t;

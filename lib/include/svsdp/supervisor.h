@@ -4,7 +4,8 @@
  *
  *   DISABLED --ENABLE--> PRESSURIZING --(lower chamber >= pset)--> READY
  *   READY --MOVE(target)--> TRACKING --(move finished)--> READY
- *   TRACKING --HOLD--> HOLD --RESUME--> TRACKING
+ *   TRACKING or READY --HOLD--> HOLD --RESUME--> TRACKING (to the interrupted
+ *   move's target; at once READY again when there was none)
  *   any --DISABLE--> DISABLED (not out of FAULT)
  *   any enabled state --fault--> FAULT (latched) --RESET_FAULT (conditions gone)--> DISABLED
  *   DISABLED does not latch a fault: ENABLE is refused (FAULT_PRESENT) while one is present
