@@ -202,9 +202,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         const svsdp_trajectory_outputs_t tout = s->reference;
         const svsdp_trajectory_inputs_t tin = {in->dt_s};
         svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
-        const int stopped = !tout.moving && !s->trajectory.moving;
-        advance_hold(p, s, stopped, in->dt_s);
-        sup.move_finished = stopped && s->hold_phase == SVSDP_HOLD_PHASE_OFF;
+        advance_hold(p, s, !tout.moving && !s->trajectory.moving, in->dt_s);
+        /* after advance_hold: the end of OPENING starts the resumed move */
+        sup.move_finished = !tout.moving && !s->trajectory.moving && s->hold_phase == SVSDP_HOLD_PHASE_OFF;
         svsdp_real x_ref = tout.x_m;
         if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
             s->dither_phase_s += in->dt_s;
