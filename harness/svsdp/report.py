@@ -452,7 +452,34 @@ def simulate_summary(log: Log) -> tuple[dict, np.ndarray, np.ndarray]:
         "not_in_log": ["wall_time_s", "realtime_factor", "plant_step_s", "cavitation_events", "refusals",
                        "sequence_done", "design"],
     }
+    if set(POWER_FIELDS) <= set(plant.dtype.names):
+        info.update(energy_from_log(plant, ctrl))
     return info, plant, ctrl
+
+
+POWER_FIELDS = ("electrical_power_W", "hydraulic_output_power_W", "copper_loss_W", "pump_power_W")
+HOLD_FIELDS = ("p_line_a_Pa", "p_line_b_Pa", "hold_a_opening", "hold_b_opening")
+
+
+def hold_window_from_states(t: np.ndarray, state: np.ndarray) -> Optional[tuple[float, float]]:
+    """The first HOLD: from its first sample to the first sample after it (a
+    run's hold window runs from the hold request to the resume request, and
+    the controller reports HOLD from the request's cycle on)."""
+    hold = np.flatnonzero(state == STATES.index("HOLD"))
+    if hold.size == 0:
+        return None
+    end = hold[0] + int(np.argmax(np.diff(np.append(hold, -1)) != 1)) + 1
+    return (float(t[hold[0]]), float(t[end])) if end < len(t) else None
+
+
+def energy_from_log(plant: np.ndarray, ctrl: np.ndarray) -> dict:
+    """svsdp.energy's keys recomputed from a log with the power fields."""
+    from . import energy
+
+    window = hold_window_from_states(plant["t_s"], ctrl["state"])
+    return energy.summary(plant["t_s"], plant["electrical_power_W"], plant["hydraulic_output_power_W"],
+                          plant["x_m"], window,
+                          {"copper_loss_W": plant["copper_loss_W"], "pump_power_W": plant["pump_power_W"]})
 
 
 # ---- the report -------------------------------------------------------------
@@ -497,6 +524,14 @@ def report(path: str | pathlib.Path, out_dir: str | pathlib.Path, stop_ramp_s: O
             written = [out / "fig9-tracking.png", out / "fig7-level.png"]
             plots.tracking_figure(written[0], f"{name} (from {title})", plant, ctrl)
             plots.level_figure(written[1], f"{name} (from {title})", plant, ctrl)
+            if "energy_in_J" in info:      # fig. 10b: input and output power
+                written.append(out / "fig10-power.png")
+                plots.power_figure(written[-1], f"{name} (from {title})", plant["t_s"], ctrl["x_ref_m"],
+                                   [("SvSDP", plant["x_m"])],
+                                   [("SvSDP", plant["electrical_power_W"], plant["hydraulic_output_power_W"])])
+            if info.get("hold_window_s") and set(HOLD_FIELDS) <= set(plant.dtype.names):   # figs. 11 and 14
+                written.append(out / "fig11-14-load-hold.png")
+                plots.load_hold_figure(written[-1], f"{name} (from {title})", plant, ctrl, info["hold_window_s"])
     info["log"]["truncated"] = log.truncated
     info["figures"] = [str(p) for p in written]
     (out / "summary.json").write_text(json.dumps(_json_safe(info), indent=2) + "\n")
