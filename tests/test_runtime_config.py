@@ -136,6 +136,11 @@ def plant_inconsistent(cfg):
     return "plant.yaml", ["cylinder.rod_diameter", "0.07 m", "below the piston diameter 0.063 m"]
 
 
+def plant_unknown_load_hold_concept(cfg):
+    edit(cfg / "plant.yaml", lambda d: d["load_hold"].update(concept="clamp"))
+    return "plant.yaml", ["load_hold.concept", "clamp"]
+
+
 def controller_wrong_unit(cfg):
     edit(cfg / "controller.yaml", lambda d: d["trajectory"]["v_max"].update(unit="mm/s"))
     return "controller.yaml", ["trajectory.v_max", "value 0.125 with unit 'mm/s'", "expected unit 'm/s'"]
@@ -149,7 +154,8 @@ def design_refused(cfg):
 
 CASES = [unknown_key, missing_unit, wrong_unit, out_of_range, not_an_integer, not_a_number, not_a_boolean,
          missing_key, unknown_request, target_out_of_reach, bad_path, plant_out_of_range, plant_wrong_unit,
-         plant_missing_parameter, plant_bad_status, plant_short_table, plant_inconsistent, controller_wrong_unit,
+         plant_missing_parameter, plant_bad_status, plant_short_table, plant_inconsistent,
+         plant_unknown_load_hold_concept, controller_wrong_unit,
          design_refused]
 
 
@@ -158,6 +164,20 @@ def test_the_copied_configuration_runs(configs):
     edit(configs / "runtime.yaml", lambda d: d["dds"].update(enabled=False))
     proc = run(configs / "runtime.yaml")
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("concept", ["pocv", "pvlh"])
+def test_the_runtime_runs_a_drive_with_load_hold_valves(configs, concept):
+    """The load_hold section reaches the simulated plant and the controller."""
+    edit(configs / "runtime.yaml", lambda d: d["dds"].update(enabled=False))
+    edit(configs / "plant.yaml", lambda d: d["load_hold"].update(concept=concept))
+    proc = subprocess.run([str(runtime_binary()), "--config", str(configs / "runtime.yaml"), "--duration", "3",
+                           "--io", "sim", "--summary", str(configs / "s.json")],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    import json
+    summary = json.loads((configs / "s.json").read_text())
+    assert summary["max_abs_tracking_error_m"] < 0.5e-3, summary
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.__name__ for c in CASES])

@@ -273,6 +273,8 @@ void rt_run(rt_runtime_t *rt) {
         o.wm_ref_radps = rt->out.wm_ref_radps;
         o.valve_a_cmd = rt->out.valve_a_cmd;
         o.valve_b_cmd = rt->out.valve_b_cmd;
+        /* PVLH valves as the controller says: open through the ramp, shut
+         * from the DISABLE at its end (the controller's safe outputs) */
         o.hold_valve_a_cmd = rt->out.hold_valve_a_cmd;
         o.hold_valve_b_cmd = rt->out.hold_valve_b_cmd;
         if (stopping) {
@@ -280,9 +282,6 @@ void rt_run(rt_runtime_t *rt) {
             o.wm_ref_radps *= left > 0.0 ? left : 0.0;
             o.valve_a_cmd = rt->params.safe_valve_a_cmd;
             o.valve_b_cmd = rt->params.safe_valve_b_cmd;
-            if (rt->params.load_hold_concept == SVSDP_HOLD_PVLH) {
-                o.hold_valve_a_cmd = o.hold_valve_b_cmd = 0.0; /* the load stays clamped */
-            }
         }
         o.state = rt->out.state;
         o.faults = rt->out.faults;
