@@ -13,7 +13,7 @@ import pytest
 
 from svsdp import energy
 from svsdp.controller import HOLD_PHASES, STATES
-from svsdp.criteria import assert_tracking_error
+from svsdp.criteria import assert_load_held, assert_tracking_error
 
 HELD = HOLD_PHASES.index("HELD")
 ENABLED = [STATES.index(s) for s in ("READY", "TRACKING", "HOLD")]
@@ -157,6 +157,16 @@ def test_pocv_tracking_penalty_on_fig9(svsdp_run, record_property):
     record_property("pocv_tracking_penalty_fig9_m", penalty_m)
     print(f"\nPOCV tracking penalty on fig9-tracking: {penalty_m * 1e3:+.3f} mm")
     assert pocv.summary["max_abs_tracking_error_m"] <= 0.5e-3 and pocv.summary["final_state"] == "READY"
+
+
+def test_assert_load_held_passes_pvlh_and_names_the_violation_without_valves(runs):
+    worst = assert_load_held(runs["fig14"], max_drift_m=0.1e-3, pressure_band_Pa=2e5,
+                             max_power_W=0.1 * runs["none"].summary["hold_power_W"])
+    assert worst.value <= 2e5
+    with pytest.raises(AssertionError, match=r"load hold: (drift|p[AB]_Pa moved)"):
+        assert_load_held(runs["none"])
+    with pytest.raises(AssertionError, match="mean input"):
+        assert_load_held(runs["fig14"], max_power_W=1.0)
 
 
 def test_scenario_plant_settings_and_set(svsdp_run):

@@ -1,6 +1,7 @@
 """Assertion helpers for the paper's acceptance criteria: tracking error
 (fig. 9), chamber pressure floor (fig. 9, fig. 7), valve flow references
-(decoupling method 1: valves only bleed), loop margins (table II).
+(decoupling method 1: valves only bleed), loop margins (table II), load
+hold (section 9: drift, pressures, power).
 
     from svsdp.criteria import assert_tracking_error, assert_pressure_floor
     run = svsdp_run("fig9-tracking")
@@ -39,7 +40,7 @@ MOTION_PRESSURES_PA = (4.0e5, 30.0e5)
 LEVEL_PRESSURES_PA = (4.0e5, 30.0e5, 100.0e5)
 
 __all__ = ["Worst", "signals", "move_segments", "assert_completed", "assert_tracking_error",
-           "assert_pressure_floor", "assert_valve_flows_nonnegative", "assert_margins"]
+           "assert_pressure_floor", "assert_valve_flows_nonnegative", "assert_margins", "assert_load_held"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -416,3 +417,44 @@ def assert_margins(source, *, motion=MOTION_MARGINS, level=LEVEL_MARGINS,
     if problems:
         raise AssertionError("; ".join(problems))
     return table
+
+
+# ---- load hold (paper section 9) ------------------------------------------------
+
+def assert_load_held(run, *, max_drift_m: float = 0.1e-3, pressure_band_Pa: float = 2.0e5,
+                     max_power_W: float | None = None) -> Worst:
+    """A simulated run (svsdp.run.Run) with a HOLD held its load: the
+    position changed by at most max_drift_m over the hold window (hold
+    request to resume request), both chamber pressures stayed within
+    pressure_band_Pa (max - min) while the load-hold valves held (the whole
+    window without hold valves), and, when given, the mean electrical input
+    over the window was at most max_power_W. Returns the worst pressure
+    band."""
+    s = run.summary
+    if not s.get("hold_window_s"):
+        raise AssertionError("load hold: the run has no completed hold (a hold request and a resume request)")
+    w0, w1 = s["hold_window_s"]
+    if abs(s["hold_drift_m"]) > max_drift_m:
+        raise AssertionError(f"load hold: drift {s['hold_drift_m'] * 1e3:+.3f} mm over the hold {w0:.3f}-{w1:.3f} s "
+                             f"exceeds {max_drift_m * 1e3:.3f} mm")
+    log, ctrl = run.result["log"], run.result["controller"]
+    t = log["t_s"]
+    inside = (t >= w0) & (t < w1)
+    held = inside & (ctrl["hold_phase"] == 2)          # SVSDP_HOLD_PHASE_HELD
+    part = held if held.any() else inside
+    worst = None
+    for name in ("pA_Pa", "pB_Pa"):
+        p = log[name][part]
+        band = float(np.ptp(p))
+        idx = np.flatnonzero(part)
+        k = int(idx[np.argmax(np.abs(p - p[0]))])
+        if worst is None or band > worst.value:
+            worst = Worst(f"{name} band during the hold", float(t[k]), band, pressure_band_Pa, "HOLD", k)
+        if band > pressure_band_Pa:
+            raise AssertionError(f"load hold: {name} moved over {band / 1e5:.2f} bar (limit "
+                                 f"{pressure_band_Pa / 1e5:.2f} bar) while held, furthest from its start at "
+                                 f"t = {float(t[k]):.3f} s ({float(log[name][k]) / 1e5:.2f} bar)")
+    if max_power_W is not None and s["hold_power_W"] > max_power_W:
+        raise AssertionError(f"load hold: mean input {s['hold_power_W']:.1f} W over the hold {w0:.3f}-{w1:.3f} s "
+                             f"exceeds {max_power_W:.1f} W")
+    return worst
