@@ -124,11 +124,31 @@ def test_dbc_frames_ids_cycle_times_and_bus_load():
         "DriveCommand": (0x100, 3, 1, False), "ValveCommand": (0x101, 4, 1, False),
         "DriveFeedback": (0x180, 5, 1, False), "ChamberPressures": (0x181, 4, 1, False),
         "Position": (0x182, 3, 1, False), "RuntimeStatus": (0x300, 8, 10, False),
+        "HoldValveCommand": (0x200, 4, 10, False),
     }
     assert [frame_bits_worst_case(n) for n in (3, 4, 5, 8)] == [85, 95, 105, 135]
-    bits_per_s = sum(frame_bits_worst_case(m.length) * 1000.0 / m.cycle_time for m in db.messages)
-    assert bits_per_s == pytest.approx(478_500)
+    load = {m.name: frame_bits_worst_case(m.length) * 1000.0 / m.cycle_time for m in db.messages}
+    assert load["HoldValveCommand"] == pytest.approx(9_500)  # 95 bits every 10 ms
+    bits_per_s = sum(load.values())
+    assert bits_per_s == pytest.approx(488_000)              # 465 + 13.5 + 9.5 bits per ms
     assert bits_per_s / 1e6 <= 0.50                         # the requirement: 50 % of 1 Mbit/s
+    no_stuffing = sum((47 + 8 * m.length) * 1000.0 / m.cycle_time for m in db.messages)
+    assert no_stuffing == pytest.approx(406_000)
+    # the figures the bus comment of the DBC states
+    text = DBC.read_text()
+    assert "488 bits per ms = 488.0 kbit/s = 48.8 % of 1 Mbit/s (limit 50 %)" in text
+    assert "Without stuffing (47 + 8n): 406.0 kbit/s = 40.6 %" in text
+    # the load-hold valve commands: scaled like ValveCommand, runtime -> HoldValveAmp
+    hv = db.get_message_by_name("HoldValveCommand")
+    assert hv.senders == ["Runtime"]
+    for name, start in (("HoldValveA", 0), ("HoldValveB", 16)):
+        sig = hv.get_signal_by_name(name)
+        assert (sig.start, sig.length, sig.is_signed, sig.scale, sig.offset, sig.minimum, sig.maximum) == \
+            (start, 16, False, 0.0001, 0, 0, 1)
+        assert sig.receivers == ["HoldValveAmp"]
+        assert sig.comment
+    assert "HoldValveAmp" in [n.name for n in db.nodes]
+    assert hv.comment and "10 ms" in hv.comment
     for m in db.messages:
         for sig in m.signals:
             assert sig.byte_order == "little_endian"
@@ -221,14 +241,93 @@ def test_bench_frames_follow_the_dbc(link):
             assert vals["PressureB"] == pytest.approx(-1e5)
             assert vals["Speed"] == pytest.approx(320.0)
 
-            # what the runtime sends, decoded by the bench
+            # what the runtime sends, decoded by the bench; no HoldValveCommand
+            # yet: the load-hold valves count as open
             os.write(fd, b"t10030178EC\rt1014C4094C1D\rt30080300001400000000\r")
             bench.wait_for("RuntimeStatus")
             assert bench.command() == {"enable": 1, "wm_ref_radps": pytest.approx(-50.0),
-                                       "valve_a_cmd": pytest.approx(0.25), "valve_b_cmd": pytest.approx(0.75)}
+                                       "valve_a_cmd": pytest.approx(0.25), "valve_b_cmd": pytest.approx(0.75),
+                                       "hold_valve_a_cmd": 1.0, "hold_valve_b_cmd": 1.0}
             assert bench.received["RuntimeStatus"] == {"State": 3, "Faults": 0, "Cycle": 20, "Counter": 0}
+            # HoldValveCommand (what runtime/tests/test_slcan.c expects the driver to
+            # send for 0.5, 1.0): 5000 = 0x1388, 10000 = 0x2710; then both closed
+            os.write(fd, b"t200488131027\r")
+            bench.wait_for("HoldValveCommand")
+            cmd = bench.command()
+            assert cmd["hold_valve_a_cmd"] == pytest.approx(0.5) and cmd["hold_valve_b_cmd"] == pytest.approx(1.0)
+            assert cmd["valve_a_cmd"] == pytest.approx(0.25)             # the other frames' values stay
+            os.write(fd, b"t200400000000\r")
+            bench.wait_for("HoldValveCommand")
+            assert bench.received["HoldValveCommand"] == {"HoldValveA": 0.0, "HoldValveB": 0.0}
+            assert bench.command()["hold_valve_a_cmd"] == 0.0 and bench.command()["hold_valve_b_cmd"] == 0.0
+            assert not bench.unknown and not bench.decode_errors
     finally:
         os.close(fd)
+
+
+class RecordingPlant:
+    """Stands in for svsdp.plant.Plant: records advance() calls."""
+
+    def __init__(self):
+        self.calls = []
+
+    def advance(self, wm_ref_radps, valve_a_cmd, valve_b_cmd, load_force_N, n_steps,
+                hold_valve_a_cmd=1.0, hold_valve_b_cmd=1.0):
+        self.calls.append((wm_ref_radps, valve_a_cmd, valve_b_cmd, load_force_N, n_steps,
+                           hold_valve_a_cmd, hold_valve_b_cmd))
+
+
+def test_bench_passes_the_hold_valve_commands_to_the_plant(link):
+    fd = os.open(link.runtime_path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        with CanBench(link.harness_path) as bench:
+            plant = RecordingPlant()
+            bench.advance(plant, bench.command(), 100.0, 4)            # nothing received yet
+            assert plant.calls[-1] == (0.0, 0.0, 0.0, 100.0, 4, 1.0, 1.0)
+            # DriveCommand (enabled, -50 rad/s) and ValveCommand, no HoldValveCommand: open
+            os.write(fd, b"t10030178EC\rt1014C4094C1D\r")
+            bench.wait_for("ValveCommand")
+            bench.advance(plant, bench.command(), 0.0, 4)
+            assert plant.calls[-1] == pytest.approx((-50.0, 0.25, 0.75, 0.0, 4, 1.0, 1.0))
+            # HoldValveCommand 0.5 / 0 (0x1388, 0x0000)
+            os.write(fd, b"t200488130000\r")
+            bench.wait_for("HoldValveCommand")
+            bench.advance(plant, bench.command(), 0.0, 4)
+            assert plant.calls[-1] == pytest.approx((-50.0, 0.25, 0.75, 0.0, 4, 0.5, 0.0))
+            # disabled: no speed, the hold commands still passed
+            os.write(fd, b"t100300E803\r")                              # Enable 0, SpeedRef 10 rad/s
+            bench.wait_for("DriveCommand")
+            bench.advance(plant, bench.command(), 0.0, 4)
+            assert plant.calls[-1] == pytest.approx((0.0, 0.25, 0.75, 0.0, 4, 0.5, 0.0))
+            # a command dict of the old form (no hold keys): open
+            bench.advance(plant, {"enable": 1, "wm_ref_radps": 2.0, "valve_a_cmd": 0.1, "valve_b_cmd": 0.2},
+                          0.0, 1)
+            assert plant.calls[-1] == pytest.approx((2.0, 0.1, 0.2, 0.0, 1, 1.0, 1.0))
+    finally:
+        os.close(fd)
+
+
+def test_bench_advances_a_real_pvlh_plant_with_the_hold_commands():
+    """CanBench.advance hands the load-hold valve commands to a real
+    svsdp.plant.Plant with PVLH valves: its valve openings follow them."""
+    plant_mod = pytest.importorskip("svsdp.plant")
+    params = plant_mod.load_params(ROOT / "configs" / "plant.yaml")
+    params[plant_mod.CONCEPT_KEY] = "pvlh"
+    out = {}
+    for hold in (0.0, 0.5, 1.0):
+        plant = plant_mod.Plant(params)
+        plant.reset(0.3, 30e5, 30e5)
+        cmd = {"enable": 1, "wm_ref_radps": 50.0, "valve_a_cmd": 0.0, "valve_b_cmd": 0.0,
+               "hold_valve_a_cmd": hold, "hold_valve_b_cmd": hold}
+        for _ in range(300):                        # 0.3 s = 10 valve time constants
+            CanBench.advance(plant, cmd, 0.0, int(round(1e-3 / plant.dt_s)))
+        out[hold] = plant.outputs
+    for side in ("a", "b"):
+        assert out[0.0][f"hold_{side}_opening"] == pytest.approx(0.0, abs=1e-3)
+        assert out[0.0][f"q_hold_{side}_m3ps"] == 0.0               # shut: the load is clamped
+        assert 0.3 < out[0.5][f"hold_{side}_opening"] < 0.6                # (less the seat overlap)
+        assert out[1.0][f"hold_{side}_opening"] == pytest.approx(1.0, abs=1e-3)
+        assert out[1.0][f"q_hold_{side}_m3ps"] != 0.0
 
 
 def test_bench_steps_a_real_plant(link):
@@ -267,6 +366,11 @@ def test_frames_survive_the_round_trip(rig):
     assert all((b - a) % 16 == 1 for a, b in zip(counters, counters[1:]))
     n_dc = len(bench.history["DriveCommand"])
     assert n_dc == pytest.approx(10 * len(cycles), abs=20)
+    # HoldValveCommand every 10th cycle too (slcan_loop leaves the hold commands 0)
+    holds = bench.history["HoldValveCommand"]
+    assert len(holds) == pytest.approx(len(cycles), abs=2)
+    assert all(h == {"HoldValveA": 0.0, "HoldValveB": 0.0} for h in holds)
+    assert bench.command()["hold_valve_a_cmd"] == 0.0 and bench.command()["hold_valve_b_cmd"] == 0.0
     assert not bench.unknown and not bench.decode_errors
 
     c = runtime.counters()

@@ -2,9 +2,12 @@
 
 The runtime (``svsdp-runtime --io slcan:PATH``) opens one end of a serial
 link; the bench opens the other end with python-can's ``slcan`` interface and
-plays the drive and the sensors of configs/svsdp.dbc: it reads DriveCommand,
-ValveCommand and RuntimeStatus and sends DriveFeedback, ChamberPressures and
-Position, encoded and decoded with cantools from the same DBC.
+plays the drive, the valve amplifiers and the sensors of configs/svsdp.dbc:
+it reads DriveCommand, ValveCommand, HoldValveCommand (the PVLH load-hold
+valves, every 10 ms) and RuntimeStatus and sends DriveFeedback,
+ChamberPressures and Position, encoded and decoded with cantools from the
+same DBC. ``command()`` gives the last commands as plant inputs and
+``advance(plant, ...)`` steps a svsdp.plant.Plant with them.
 
 The link: a pseudo-terminal has only one path (its slave, /dev/pts/N); the
 master is a bare file descriptor (reopening /proc/self/fd/N of a master
@@ -51,8 +54,13 @@ import cantools
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DEFAULT_DBC = ROOT / "configs" / "svsdp.dbc"
 
-COMMAND_FRAMES = ("DriveCommand", "ValveCommand", "RuntimeStatus")
+COMMAND_FRAMES = ("DriveCommand", "ValveCommand", "RuntimeStatus", "HoldValveCommand")
 FEEDBACK_FRAMES = ("DriveFeedback", "ChamberPressures", "Position")
+
+# The load-hold valve commands before the first HoldValveCommand frame:
+# open, what svsdp.plant.Plant.advance assumes (and what a drive without
+# PVLH valves sends).
+HOLD_VALVE_DEFAULT = 1.0
 
 
 # The relay runs in its own process: in this one it would compete for the
@@ -227,12 +235,35 @@ class CanBench:
             self.history[frame.name].append(signals)
 
     def command(self) -> dict[str, float] | None:
-        """The last command as plant inputs, or None before the first."""
+        """The last command as plant inputs ({enable, wm_ref_radps,
+        valve_a_cmd, valve_b_cmd, hold_valve_a_cmd, hold_valve_b_cmd}), or
+        None before the first DriveCommand and ValveCommand. The load-hold
+        valve commands come from the last HoldValveCommand (sent every 10 ms
+        only), HOLD_VALVE_DEFAULT (1.0, open) until one has arrived."""
         dc, vc = self.received.get("DriveCommand"), self.received.get("ValveCommand")
         if dc is None or vc is None:
             return None
+        hv = self.received.get("HoldValveCommand")
+        hold_a = float(hv["HoldValveA"]) if hv is not None else HOLD_VALVE_DEFAULT
+        hold_b = float(hv["HoldValveB"]) if hv is not None else HOLD_VALVE_DEFAULT
         return {"enable": int(dc["Enable"]), "wm_ref_radps": float(dc["SpeedRef"]),
-                "valve_a_cmd": float(vc["ValveA"]), "valve_b_cmd": float(vc["ValveB"])}
+                "valve_a_cmd": float(vc["ValveA"]), "valve_b_cmd": float(vc["ValveB"]),
+                "hold_valve_a_cmd": hold_a, "hold_valve_b_cmd": hold_b}
+
+    @staticmethod
+    def advance(plant: Any, cmd: Mapping[str, float] | None, load_force_N: float, n_steps: int) -> None:
+        """Step a svsdp.plant.Plant by n_steps with a command() (one control
+        period): the speed reference only while Enable is set (0 otherwise),
+        the valve commands, and the load-hold valve commands as the
+        hold_valve_a_cmd / hold_valve_b_cmd keywords of Plant.advance
+        (HOLD_VALVE_DEFAULT when cmd lacks them). cmd None (no command
+        yet): motor stopped, valves closed, load-hold valves open."""
+        cmd = cmd or {}
+        wm = float(cmd.get("wm_ref_radps", 0.0)) if cmd.get("enable") else 0.0
+        plant.advance(wm, float(cmd.get("valve_a_cmd", 0.0)), float(cmd.get("valve_b_cmd", 0.0)),
+                      load_force_N, n_steps,
+                      hold_valve_a_cmd=float(cmd.get("hold_valve_a_cmd", HOLD_VALVE_DEFAULT)),
+                      hold_valve_b_cmd=float(cmd.get("hold_valve_b_cmd", HOLD_VALVE_DEFAULT)))
 
     # -- sending -----------------------------------------------------------
     def encode(self, name: str, strict: bool = True, **signals: float) -> bytes:
@@ -289,8 +320,9 @@ class CanBench:
         """One bench cycle: read the runtime's frames (waiting up to
         timeout_s for the first), send DriveFeedback, ChamberPressures and
         Position from the plant's state, return the last command
-        ({enable, wm_ref_radps, valve_a_cmd, valve_b_cmd}, None before the
-        first). The caller advances the plant with it. Status bit 0
+        (command(): {enable, wm_ref_radps, valve_a_cmd, valve_b_cmd,
+        hold_valve_a_cmd, hold_valve_b_cmd}, None before the first). The
+        caller advances the plant with it (``advance``). Status bit 0
         (power stage enabled) follows the last DriveCommand.Enable."""
         self.drain(timeout_s)
         s = self.state_of(plant)

@@ -160,8 +160,7 @@ class DriveAndSensors(threading.Thread):
                 seen += 1
                 cmd = bench.command()
                 self.last_command = cmd
-                wm = cmd["wm_ref_radps"] if cmd["enable"] else 0.0
-                plant.advance(wm, cmd["valve_a_cmd"], cmd["valve_b_cmd"], self.load_force_N, self.substeps)
+                bench.advance(plant, cmd, self.load_force_N, self.substeps)
                 self.steps += 1
             if self.feedback:
                 s = bench.state_of(plant)

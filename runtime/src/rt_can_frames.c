@@ -15,6 +15,14 @@ _Static_assert(RT_STALE_DRIVE == 1u << RT_CAN_IN_DRIVE, "stale bit of the drive 
 _Static_assert(RT_STALE_PRESSURES == 1u << RT_CAN_IN_PRESSURES, "stale bit of the pressures");
 _Static_assert(RT_STALE_POSITION == 1u << RT_CAN_IN_POSITION, "stale bit of the position");
 _Static_assert(SVSDP_DBC_RUNTIME_STATUS_LENGTH <= RT_CAN_MAX_DLEN, "classic CAN frames only");
+_Static_assert(SVSDP_DBC_HOLD_VALVE_COMMAND_LENGTH <= RT_CAN_MAX_DLEN, "classic CAN frames only");
+
+/* Every Nth cycle for a frame with the DBC cycle time cycle_ms. */
+static uint32_t every_nth(double cycle_ms, double period_s)
+{
+    double every = round(cycle_ms * 1e-3 / period_s);
+    return every < 1.0 ? 1u : (every > 1e6 ? 1000000u : (uint32_t)every);
+}
 
 int rt_can_map_init_params(rt_can_map_t *m, double period_s, int input_timeout_periods,
                            char *err, size_t err_size)
@@ -30,11 +38,16 @@ int rt_can_map_init_params(rt_can_map_t *m, double period_s, int input_timeout_p
         return -1;
     }
     m->timeout_ns = (int64_t)llround((double)input_timeout_periods * period_s * 1e9);
-    double every = round((double)SVSDP_DBC_RUNTIME_STATUS_CYCLE_TIME_MS * 1e-3 / period_s);
-    m->status_every = every < 1.0 ? 1u : (every > 1e6 ? 1000000u : (uint32_t)every);
+    m->status_every = every_nth((double)SVSDP_DBC_RUNTIME_STATUS_CYCLE_TIME_MS, period_s);
+    m->hold_every = every_nth((double)SVSDP_DBC_HOLD_VALVE_COMMAND_CYCLE_TIME_MS, period_s);
+    m->hold_phase = m->hold_every / 2u;
     m->speed_ref_lsb = svsdp_dbc_drive_command_speed_ref_decode(1) - svsdp_dbc_drive_command_speed_ref_decode(0);
     m->valve_a_lsb = svsdp_dbc_valve_command_valve_a_decode(1) - svsdp_dbc_valve_command_valve_a_decode(0);
     m->valve_b_lsb = svsdp_dbc_valve_command_valve_b_decode(1) - svsdp_dbc_valve_command_valve_b_decode(0);
+    m->hold_valve_a_lsb = svsdp_dbc_hold_valve_command_hold_valve_a_decode(1) -
+                          svsdp_dbc_hold_valve_command_hold_valve_a_decode(0);
+    m->hold_valve_b_lsb = svsdp_dbc_hold_valve_command_hold_valve_b_decode(1) -
+                          svsdp_dbc_hold_valve_command_hold_valve_b_decode(0);
     return 0;
 }
 
@@ -134,6 +147,7 @@ rt_can_rx_result_t rt_can_decode_frame(rt_can_map_t *m, const rt_can_frame_t *f,
     case SVSDP_DBC_DRIVE_COMMAND_FRAME_ID:
     case SVSDP_DBC_VALVE_COMMAND_FRAME_ID:
     case SVSDP_DBC_RUNTIME_STATUS_FRAME_ID:
+    case SVSDP_DBC_HOLD_VALVE_COMMAND_FRAME_ID:
         m->not_input++;
         return RT_CAN_RX_NOT_INPUT;
     default:
@@ -227,6 +241,44 @@ static void encode_valve_command(rt_can_map_t *m, const rt_outputs_t *out, rt_ca
     put(f, SVSDP_DBC_VALVE_COMMAND_FRAME_ID, svsdp_dbc_valve_command_pack(f->data, &msg, sizeof f->data));
 }
 
+/* A load-hold valve command as encode_valve: not finite or outside [0, 1]
+ * is counted and sent as 0, closed (the load stays clamped). */
+static uint16_t encode_hold_valve(double cmd, double lsb, int which, rt_io_counters_t *c)
+{
+    if (which == 0) {
+        if (!svsdp_dbc_hold_valve_command_hold_valve_a_is_in_phys_range(cmd)) {
+            c->out_of_range++;
+            cmd = 0.0;
+        }
+        uint16_t raw = svsdp_dbc_hold_valve_command_hold_valve_a_encode(
+            to_nearest(cmd, svsdp_dbc_hold_valve_command_hold_valve_a_decode(0), lsb));
+        return svsdp_dbc_hold_valve_command_hold_valve_a_is_in_range(raw)
+                   ? raw
+                   : svsdp_dbc_hold_valve_command_hold_valve_a_encode(0.0);
+    }
+    if (!svsdp_dbc_hold_valve_command_hold_valve_b_is_in_phys_range(cmd)) {
+        c->out_of_range++;
+        cmd = 0.0;
+    }
+    uint16_t raw = svsdp_dbc_hold_valve_command_hold_valve_b_encode(
+        to_nearest(cmd, svsdp_dbc_hold_valve_command_hold_valve_b_decode(0), lsb));
+    return svsdp_dbc_hold_valve_command_hold_valve_b_is_in_range(raw)
+               ? raw
+               : svsdp_dbc_hold_valve_command_hold_valve_b_encode(0.0);
+}
+
+static void encode_hold_valve_command(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
+                                      rt_io_counters_t *c)
+{
+    struct svsdp_dbc_hold_valve_command_t msg;
+    svsdp_dbc_hold_valve_command_init(&msg);
+    msg.hold_valve_a = encode_hold_valve(out->hold_valve_a_cmd, m->hold_valve_a_lsb, 0, c);
+    msg.hold_valve_b = encode_hold_valve(out->hold_valve_b_cmd, m->hold_valve_b_lsb, 1, c);
+    memset(f->data, 0, sizeof f->data);
+    put(f, SVSDP_DBC_HOLD_VALVE_COMMAND_FRAME_ID,
+        svsdp_dbc_hold_valve_command_pack(f->data, &msg, sizeof f->data));
+}
+
 static void encode_runtime_status(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
                                   rt_io_counters_t *c)
 {
@@ -259,5 +311,7 @@ size_t rt_can_encode_outputs(rt_can_map_t *m, const rt_outputs_t *out,
     encode_valve_command(m, out, &frames[n++], c);
     if (m->status_every > 0 && out->cycle % m->status_every == 0)
         encode_runtime_status(m, out, &frames[n++], c);
+    if (m->hold_every > 0 && out->cycle % m->hold_every == m->hold_phase)
+        encode_hold_valve_command(m, out, &frames[n++], c);
     return n;
 }

@@ -14,11 +14,15 @@
  * age first exceeds the timeout (for an input never received: the timeout
  * measured from the first update).
  *
- * Transmit: DriveCommand and ValveCommand every cycle, RuntimeStatus every
- * Nth cycle (N = its DBC cycle time / period_s, rounded, at least 1: every
- * 10th cycle at 1 ms). A command value that is not finite or outside its
- * DBC range is counted (out_of_range) and replaced by the safe value: drive
- * disabled with speed reference 0, valve command 0.
+ * Transmit: DriveCommand and ValveCommand every cycle, RuntimeStatus and
+ * HoldValveCommand every Nth cycle (N = the frame's DBC cycle time /
+ * period_s, rounded, at least 1: every 10th cycle at 1 ms). RuntimeStatus
+ * goes in the cycles 0 mod N, HoldValveCommand in the cycles N/2 mod N
+ * (integer division: 5 mod 10 at 1 ms), so that the two 10 ms frames do not
+ * share a cycle. A command value that is not finite or outside its DBC
+ * range is counted (out_of_range) and replaced by the safe value: drive
+ * disabled with speed reference 0, valve command 0, load-hold valve command
+ * 0 (closed: the load stays clamped).
  *
  * No allocation, no system call, O(1) per frame.
  */
@@ -46,8 +50,9 @@ typedef struct {
     uint8_t data[RT_CAN_MAX_DLEN];  /* dlc bytes used, the rest 0 */
 } rt_can_frame_t;
 
-/* Frames a cycle sends at most (DriveCommand, ValveCommand, RuntimeStatus). */
-#define RT_CAN_TX_MAX 3
+/* Frames a cycle sends at most (DriveCommand, ValveCommand, RuntimeStatus,
+ * HoldValveCommand: all four when the period reaches the 10 ms cycles). */
+#define RT_CAN_TX_MAX 4
 
 /* The inputs, index into the freshness arrays; bit (1 << i) is RT_STALE_*. */
 enum { RT_CAN_IN_DRIVE = 0, RT_CAN_IN_PRESSURES = 1, RT_CAN_IN_POSITION = 2, RT_CAN_IN_COUNT = 3 };
@@ -63,7 +68,9 @@ typedef enum {
 
 typedef struct {
     int64_t timeout_ns;          /* input_timeout_periods * period_s */
-    uint32_t status_every;       /* RuntimeStatus every Nth cycle */
+    uint32_t status_every;       /* RuntimeStatus every Nth cycle (cycle % N == 0) */
+    uint32_t hold_every;         /* HoldValveCommand every Nth cycle ... */
+    uint32_t hold_phase;         /* ... when cycle % N == hold_phase (N / 2) */
     int started;                 /* the first rt_can_update_stale set start_ns */
     int64_t start_ns;
     int64_t last_ns[RT_CAN_IN_COUNT];  /* time of the last accepted frame */
@@ -74,7 +81,7 @@ typedef struct {
     uint64_t not_input;          /* RT_CAN_RX_NOT_INPUT frames */
     /* one LSB and the offset of the transmitted scaled signals (from the
      * generated decode functions, for round-to-nearest encoding) */
-    double speed_ref_lsb, valve_a_lsb, valve_b_lsb;
+    double speed_ref_lsb, valve_a_lsb, valve_b_lsb, hold_valve_a_lsb, hold_valve_b_lsb;
 } rt_can_map_t;
 
 /* From cfg->period_s (> 0) and cfg->input_timeout_periods (>= 1).
@@ -95,7 +102,9 @@ rt_can_rx_result_t rt_can_decode_frame(rt_can_map_t *m, const rt_can_frame_t *f,
  * decoded); counts appearing timeouts in c->timeouts. */
 void rt_can_update_stale(rt_can_map_t *m, int64_t now_ns, rt_inputs_t *in, rt_io_counters_t *c);
 
-/* This cycle's frames into frames[0..n-1]; returns n (2 or 3). */
+/* This cycle's frames into frames[0..n-1], in the order DriveCommand,
+ * ValveCommand, RuntimeStatus (when due), HoldValveCommand (when due);
+ * returns n (2 to RT_CAN_TX_MAX). */
 size_t rt_can_encode_outputs(rt_can_map_t *m, const rt_outputs_t *out,
                              rt_can_frame_t frames[RT_CAN_TX_MAX], rt_io_counters_t *c);
 

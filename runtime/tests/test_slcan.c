@@ -398,12 +398,20 @@ static void test_map_init_errors(void **state)
     assert_int_equal(rt_can_map_init_params(&m, 1e-3, 3, err, sizeof err), 0);
     assert_int_equal(m.timeout_ns, 3 * MS);
     assert_int_equal(m.status_every, 10);
+    assert_int_equal(m.hold_every, 10);         /* HoldValveCommand: 10 ms as well ... */
+    assert_int_equal(m.hold_phase, 5);          /* ... half-way between two RuntimeStatus */
     assert_int_equal(rt_can_map_init_params(&m, 2e-3, 3, err, sizeof err), 0);
     assert_int_equal(m.status_every, 5);
+    assert_int_equal(m.hold_every, 5);
+    assert_int_equal(m.hold_phase, 2);
     assert_int_equal(rt_can_map_init_params(&m, 0.25e-3, 3, err, sizeof err), 0);
     assert_int_equal(m.status_every, 40);
+    assert_int_equal(m.hold_every, 40);
+    assert_int_equal(m.hold_phase, 20);
     assert_int_equal(rt_can_map_init_params(&m, 20e-3, 3, err, sizeof err), 0);
     assert_int_equal(m.status_every, 1);
+    assert_int_equal(m.hold_every, 1);
+    assert_int_equal(m.hold_phase, 0);
 }
 
 static void test_encode_outputs_round_trip(void **state)
@@ -415,19 +423,22 @@ static void test_encode_outputs_round_trip(void **state)
     rt_can_frame_t fr[RT_CAN_TX_MAX];
     static const double speeds[] = {0.0, 1.23, -1.23, 0.005, -0.005, 0.3, 123.456, -314.2, 320.0, -320.0};
     static const double valves[] = {0.0, 1.0, 0.3, 0.5, 0.12345, 0.99995, 1e-5, 0.7};
-    int status_frames = 0;
+    int status_frames = 0, hold_frames = 0;
     for (uint32_t cycle = 0; cycle < 100; cycle++) {
         rt_outputs_t out = {
             .enable = (int)(cycle % 2),
             .wm_ref_radps = speeds[cycle % 10],
             .valve_a_cmd = valves[cycle % 8],
             .valve_b_cmd = valves[(cycle + 3) % 8],
+            .hold_valve_a_cmd = valves[(cycle / 10 + 1) % 8],
+            .hold_valve_b_cmd = valves[(cycle / 10 + 6) % 8],
             .state = (int)(cycle % 6),
             .faults = cycle * 7u,
             .cycle = cycle,
         };
         size_t n = rt_can_encode_outputs(&m, &out, fr, &c);
-        assert_int_equal(n, cycle % 10 == 0 ? 3 : 2);
+        /* RuntimeStatus in cycles 0 mod 10, HoldValveCommand in 5 mod 10 */
+        assert_int_equal(n, cycle % 5 == 0 ? 3 : 2);
 
         assert_int_equal(fr[0].id, SVSDP_DBC_DRIVE_COMMAND_FRAME_ID);
         assert_int_equal(fr[0].dlc, SVSDP_DBC_DRIVE_COMMAND_LENGTH);
@@ -445,7 +456,21 @@ static void test_encode_outputs_round_trip(void **state)
         assert_close(svsdp_dbc_valve_command_valve_a_decode(vc.valve_a), out.valve_a_cmd, 0.5e-4 + 1e-12);
         assert_close(svsdp_dbc_valve_command_valve_b_decode(vc.valve_b), out.valve_b_cmd, 0.5e-4 + 1e-12);
 
-        if (n == 3) {
+        if (n == 3 && cycle % 10 == 5) {
+            assert_int_equal(fr[2].id, SVSDP_DBC_HOLD_VALVE_COMMAND_FRAME_ID);
+            assert_int_equal(fr[2].id, 0x200);
+            assert_int_equal(fr[2].dlc, SVSDP_DBC_HOLD_VALVE_COMMAND_LENGTH);
+            assert_int_equal(fr[2].dlc, 4);
+            struct svsdp_dbc_hold_valve_command_t hv;
+            assert_int_equal(svsdp_dbc_hold_valve_command_unpack(&hv, fr[2].data, fr[2].dlc), 0);
+            assert_close(svsdp_dbc_hold_valve_command_hold_valve_a_decode(hv.hold_valve_a), out.hold_valve_a_cmd,
+                         0.5e-4 + 1e-12);
+            assert_close(svsdp_dbc_hold_valve_command_hold_valve_b_decode(hv.hold_valve_b), out.hold_valve_b_cmd,
+                         0.5e-4 + 1e-12);
+            assert_true(svsdp_dbc_hold_valve_command_hold_valve_a_is_in_range(hv.hold_valve_a));
+            assert_true(svsdp_dbc_hold_valve_command_hold_valve_b_is_in_range(hv.hold_valve_b));
+            hold_frames++;
+        } else if (n == 3) {
             assert_int_equal(fr[2].id, SVSDP_DBC_RUNTIME_STATUS_FRAME_ID);
             assert_int_equal(fr[2].dlc, SVSDP_DBC_RUNTIME_STATUS_LENGTH);
             struct svsdp_dbc_runtime_status_t rs;
@@ -458,6 +483,7 @@ static void test_encode_outputs_round_trip(void **state)
         }
     }
     assert_int_equal(status_frames, 10);
+    assert_int_equal(hold_frames, 10);
     assert_int_equal(c.out_of_range, 0);
 
     /* rounding to nearest, not truncation: 0.3 -> 3000, 1.23 rad/s -> 123 */
@@ -481,6 +507,34 @@ static void test_encode_outputs_round_trip(void **state)
     assert_int_equal(fr[0].data[0], 0x51);
     assert_int_equal(fr[0].data[1], 0x64);
     assert_int_equal(fr[0].data[2], 0x00);
+
+    /* HoldValveCommand: rounded to nearest, exact bytes (LE uint16 each) */
+    out.cycle = 15;
+    out.hold_valve_a_cmd = 0.3;                  /* 3000 = 0x0BB8 */
+    out.hold_valve_b_cmd = 0.99995;              /* 9999.5 -> 10000 = 0x2710 */
+    assert_int_equal(rt_can_encode_outputs(&m, &out, fr, &c), 3);
+    struct svsdp_dbc_hold_valve_command_t hv;
+    svsdp_dbc_hold_valve_command_unpack(&hv, fr[2].data, fr[2].dlc);
+    assert_int_equal(hv.hold_valve_a, 3000);
+    assert_int_equal(hv.hold_valve_b, 10000);
+    static const uint8_t want_hold[4] = {0xB8, 0x0B, 0x10, 0x27};
+    assert_memory_equal(fr[2].data, want_hold, 4);
+    assert_int_equal(c.out_of_range, 0);
+
+    /* a 20 ms period reaches both 10 ms cycles: all four frames every cycle */
+    char err[128];
+    assert_int_equal(rt_can_map_init_params(&m, 20e-3, 3, err, sizeof err), 0);
+    for (uint32_t cycle = 0; cycle < 3; cycle++) {
+        out.cycle = cycle;
+        assert_int_equal(rt_can_encode_outputs(&m, &out, fr, &c), RT_CAN_TX_MAX);
+        assert_int_equal(fr[0].id, SVSDP_DBC_DRIVE_COMMAND_FRAME_ID);
+        assert_int_equal(fr[1].id, SVSDP_DBC_VALVE_COMMAND_FRAME_ID);
+        assert_int_equal(fr[2].id, SVSDP_DBC_RUNTIME_STATUS_FRAME_ID);
+        assert_int_equal(fr[3].id, SVSDP_DBC_HOLD_VALVE_COMMAND_FRAME_ID);
+        assert_memory_equal(fr[3].data, want_hold, 4);
+    }
+    assert_int_equal(RT_CAN_TX_MAX, 4);
+    assert_int_equal(c.out_of_range, 0);
 }
 
 static void test_encode_out_of_range_is_safe(void **state)
@@ -525,6 +579,50 @@ static void test_encode_out_of_range_is_safe(void **state)
     assert_int_equal(rs.faults, 0xFFFF);
     assert_int_equal(rs.cycle, 0xFFFFFFFFu - 5u);
     assert_int_equal(c.out_of_range, 6 + 8 + 2);
+
+    /* load-hold valve commands: counted and sent as 0 (closed: the load
+     * stays clamped), each valve on its own; the other frames unaffected */
+    struct svsdp_dbc_hold_valve_command_t hv;
+    static const double bad_holds[] = {NAN, -NAN, -0.001, 1.001, INFINITY, -INFINITY, -1e300};
+    const size_t n_bad = sizeof bad_holds / sizeof bad_holds[0];
+    for (size_t i = 0; i < n_bad; i++) {
+        rt_outputs_t o = {.enable = 1, .wm_ref_radps = 10.0, .valve_a_cmd = 0.5, .valve_b_cmd = 0.5,
+                          .hold_valve_a_cmd = bad_holds[i], .hold_valve_b_cmd = bad_holds[i], .cycle = 5};
+        assert_int_equal(rt_can_encode_outputs(&m, &o, fr, &c), 3);
+        svsdp_dbc_drive_command_unpack(&dc, fr[0].data, fr[0].dlc);
+        svsdp_dbc_valve_command_unpack(&vc, fr[1].data, fr[1].dlc);
+        assert_int_equal(dc.enable, 1);
+        assert_int_equal(dc.speed_ref, 1000);
+        assert_int_equal(vc.valve_a, 5000);
+        assert_int_equal(vc.valve_b, 5000);
+        assert_int_equal(fr[2].id, SVSDP_DBC_HOLD_VALVE_COMMAND_FRAME_ID);
+        assert_int_equal(fr[2].dlc, SVSDP_DBC_HOLD_VALVE_COMMAND_LENGTH);
+        assert_int_equal(svsdp_dbc_hold_valve_command_unpack(&hv, fr[2].data, fr[2].dlc), 0);
+        assert_int_equal(hv.hold_valve_a, 0);
+        assert_int_equal(hv.hold_valve_b, 0);
+        static const uint8_t zero4[4] = {0, 0, 0, 0};
+        assert_memory_equal(fr[2].data, zero4, 4);
+    }
+    assert_int_equal(c.out_of_range, 6 + 8 + 2 + 2 * n_bad);
+    rt_outputs_t o = {.enable = 1, .hold_valve_a_cmd = 1.0, .hold_valve_b_cmd = NAN, .cycle = 15};
+    assert_int_equal(rt_can_encode_outputs(&m, &o, fr, &c), 3);
+    svsdp_dbc_hold_valve_command_unpack(&hv, fr[2].data, fr[2].dlc);
+    assert_int_equal(hv.hold_valve_a, 10000);   /* A open as commanded, B closed */
+    assert_int_equal(hv.hold_valve_b, 0);
+    assert_int_equal(c.out_of_range, 6 + 8 + 2 + 2 * n_bad + 1);
+    /* the range ends themselves are fine */
+    o.hold_valve_a_cmd = 0.0;
+    o.hold_valve_b_cmd = 1.0;
+    rt_can_encode_outputs(&m, &o, fr, &c);
+    svsdp_dbc_hold_valve_command_unpack(&hv, fr[2].data, fr[2].dlc);
+    assert_int_equal(hv.hold_valve_a, 0);
+    assert_int_equal(hv.hold_valve_b, 10000);
+    assert_int_equal(c.out_of_range, 6 + 8 + 2 + 2 * n_bad + 1);
+    /* a cycle without the frame does not look at the hold commands */
+    o.hold_valve_a_cmd = NAN;
+    o.cycle = 16;
+    assert_int_equal(rt_can_encode_outputs(&m, &o, fr, &c), 2);
+    assert_int_equal(c.out_of_range, 6 + 8 + 2 + 2 * n_bad + 1);
 }
 
 static void test_decode_inputs_round_trip(void **state)
@@ -595,7 +693,7 @@ static void test_rejected_frames_never_change_inputs(void **state)
     rt_can_frame_t f;
 
     /* unknown IDs, extended and remote frames of known IDs */
-    static const uint32_t unknown[] = {0x000, 0x183, 0x17F, 0x7FF, 0x200, 0x301,
+    static const uint32_t unknown[] = {0x000, 0x183, 0x17F, 0x7FF, 0x201, 0x301,
                                        RT_CAN_EFF_FLAG | 0x180, RT_CAN_EFF_FLAG | 0x181,
                                        RT_CAN_RTR_FLAG | 0x180, RT_CAN_RTR_FLAG | 0x182};
     for (size_t i = 0; i < sizeof unknown / sizeof unknown[0]; i++) {
@@ -652,7 +750,9 @@ static void test_rejected_frames_never_change_inputs(void **state)
     assert_int_equal(rt_can_decode_frame(&m, &f, 1 * MS, &in, &c), RT_CAN_RX_NOT_INPUT);
     f = frame(0x300, 8, d8);
     assert_int_equal(rt_can_decode_frame(&m, &f, 1 * MS, &in, &c), RT_CAN_RX_NOT_INPUT);
-    assert_int_equal(m.not_input, 2);
+    f = frame(0x200, 4, d8);                    /* HoldValveCommand */
+    assert_int_equal(rt_can_decode_frame(&m, &f, 1 * MS, &in, &c), RT_CAN_RX_NOT_INPUT);
+    assert_int_equal(m.not_input, 3);
     assert_int_equal(c.unknown_id + c.wrong_dlc + c.out_of_range, 10 + 12 + 7);
     in.stale = before.stale;
     assert_memory_equal(&in, &before, sizeof in);
@@ -1018,6 +1118,18 @@ static void test_driver_over_pty(void **state)
     const char *want = "t10030178EC\rt1014C4094C1D\rt30080300001400000000\r";
     assert_int_equal(n, strlen(want));
     assert_memory_equal(buf, want, n);
+    /* cycle 25: HoldValveCommand 0.5 = 5000 = 0x1388, 1.0 = 10000 = 0x2710;
+     * cycle 26: neither 10 ms frame */
+    out.cycle = 25;
+    out.hold_valve_a_cmd = 0.5;
+    out.hold_valve_b_cmd = 1.0;
+    rt_io_slcan.write_outputs(ctx, t + 1 * MS, &out);
+    out.cycle = 26;
+    rt_io_slcan.write_outputs(ctx, t + 1 * MS, &out);
+    n = read_master(p.master, buf, sizeof buf, 100);
+    want = "t10031178EC\rt1014C4094C1D\rt200488131027\rt10032178EC\rt1014C4094C1D\r";
+    assert_int_equal(n, strlen(want));
+    assert_memory_equal(buf, want, n);
 
     /* no more frames: stale after 3 periods, one timeout per input */
     rt_io_slcan.read_inputs(ctx, t + 4 * MS, &in);
@@ -1034,7 +1146,7 @@ static void test_driver_over_pty(void **state)
     assert_int_equal(c.out_of_range, 1);
     assert_int_equal(c.malformed, 1);
     assert_int_equal(c.overflow, 0);
-    assert_int_equal(c.tx_frames, 3);
+    assert_int_equal(c.tx_frames, 3 + 5);
     assert_int_equal(c.tx_errors, 0);
     assert_int_equal(c.timeouts, 3);
     rt_io_slcan.close(ctx);
