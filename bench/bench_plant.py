@@ -47,6 +47,16 @@ def main():
     print(f"  SciPy reference (Radau, rtol 1e-8):  {ref * 1e3:8.1f} ms wall  {sc.duration_s / ref:8.1f} x real time")
     print(f"  ratio reference/C++: {ref / cpp:.1f}x   (targets: >= 200x real time, >= 50x the reference)")
 
+    # the load-hold valves cost two line-node solves per derivative evaluation
+    import copy
+    from svsdp.plant import load_params
+    print("  with load-hold valves (same rollout, baseline: concept none above):")
+    for concept in ("pocv", "pvlh"):
+        hold = Plant(load_params(PLANT, {"load_hold.concept": concept}))
+        wall = min(run_open_loop(copy.copy(sc), hold)["wall_time_s"] for _ in range(5))
+        print(f"    {concept}: {wall * 1e3:8.1f} ms wall  {sc.duration_s / wall:8.0f} x real time  "
+              f"{wall / cpp:.2f}x the cost of none")
+
 
 if __name__ == "__main__":
     main()
