@@ -141,7 +141,7 @@ $(GEN)/svsdp.c $(GEN)/svsdp.h: configs/svsdp.idl
 $(GEN)/%.o: $(GEN)/%.c $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
 	$(CC) -std=c11 -O2 -fPIC -I$(GEN) -c $< -o $@
 
-$(BUILD)/obj/runtime/%.o: runtime/src/%.c $(RUNTIME_HDR) $(LIB_HDR) $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
+$(BUILD)/obj/runtime/%.o: runtime/src/%.c $(RUNTIME_HDR) $(LIB_HDR) $(PLANT_HDR) $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) -c $< -o $@
 

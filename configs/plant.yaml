@@ -90,6 +90,7 @@ load_hold:
   valve_time_constant: {value: 0.03, unit: s, status: assumed, ref: PM, note: "seat-type proportional valve of this size, first-order spool lag"}
   valve_seat_overlap: {value: 0.05, unit: "1", status: assumed, ref: PM, note: "spool travel before the seat lifts: shut without leakage 3 time constants after a close command"}
   pilot_ratio: {value: 3.0, unit: "1", status: assumed, ref: PM, note: "POCV pilot-to-seat area ratio, 3:1 to 4:1 typical"}
+  pilot_time_constant: {value: 0.01, unit: s, status: assumed, ref: PM, note: "POCV pilot piston behind its damping orifice, first-order lag"}
 
 integration:
   step: {value: 2.5e-4, unit: s, status: design, ref: PM, note: "docs/plant-model.md, Integration: RK4 stable to 0.6 ms here"}

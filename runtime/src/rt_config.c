@@ -350,7 +350,8 @@ static const cyaml_strval_t load_hold_concept_strings[] = {
 
 typedef struct {
     int concept;
-    quantity_t *valve_flow_coefficient, *valve_time_constant, *valve_seat_overlap, *pilot_ratio;
+    quantity_t *valve_flow_coefficient, *valve_time_constant, *valve_seat_overlap, *pilot_ratio,
+        *pilot_time_constant;
 } plant_load_hold_doc_t;
 
 static const cyaml_schema_field_t plant_load_hold_fields[] = {
@@ -359,6 +360,7 @@ static const cyaml_schema_field_t plant_load_hold_fields[] = {
     QUANTITY(plant_load_hold_doc_t, valve_time_constant),
     QUANTITY(plant_load_hold_doc_t, valve_seat_overlap),
     QUANTITY(plant_load_hold_doc_t, pilot_ratio),
+    QUANTITY(plant_load_hold_doc_t, pilot_time_constant),
     CYAML_FIELD_END};
 
 typedef struct {

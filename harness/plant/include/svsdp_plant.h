@@ -95,6 +95,7 @@ typedef struct {
     double hold_valve_time_constant_s;    /* PVLH spool lag (first order) */
     double hold_valve_seat_overlap;       /* PVLH spool travel before the seat lifts, 1 */
     double hold_pilot_ratio;              /* POCV pilot area ratio, 1 */
+    double hold_pilot_time_constant_s;    /* POCV pilot piston lag */
     /* integration */
     double integration_step_s;        /* the step the harness uses */
     /* not in the parameter table (not a quantity): which load-hold valves
@@ -178,6 +179,8 @@ typedef struct {
     double q_hold_a_m3ps;    /* line A -> chamber A through its hold valve */
     double q_hold_b_m3ps;    /* line B -> chamber B */
     double hold_a_opening, hold_b_opening; /* 1 (1 without hold valves) */
+    double p_pilot_a_Pa, p_pilot_b_Pa; /* POCV: pilot pressure on valve A (the
+                                        lagged line B) and on B; 0 otherwise */
     double beta_a_Pa, beta_b_Pa; /* effective bulk moduli */
     /* flags of the last step: 1 when the condition occurred */
     int speed_ref_clamped;
@@ -194,7 +197,7 @@ typedef struct {
     double t_s;
     /* integrated: x, v, pA, pB, pm2, yA, yA', yB, yB', w, a, then the
      * load-hold line pressures pLA, pLB (algebraic: solved, stored) and
-     * the PVLH openings hA, hB */
+     * the hold valves' states hA, hB (PVLH: spool, 1; POCV: pilot, Pa) */
     double s[SVSDP_PLANT_NSTATE];
     /* counters */
     long steps;

@@ -64,6 +64,7 @@ const svsdp_plant_param_info_t kTable[] = {
     ROW("load_hold.valve_time_constant", "s", 1e-4, 1.0, hold_valve_time_constant_s),
     ROW("load_hold.valve_seat_overlap", "1", 0.0, 0.5, hold_valve_seat_overlap),
     ROW("load_hold.pilot_ratio", "1", 1.0, 20.0, hold_pilot_ratio),
+    ROW("load_hold.pilot_time_constant", "s", 1e-4, 1.0, hold_pilot_time_constant_s),
     ROW("integration.step", "s", 1e-7, SVSDP_PLANT_MAX_STEP_S, integration_step_s),
 };
 #undef ROW

@@ -32,58 +32,69 @@ Held hold_inputs(const svsdp_plant_params_t &p, const svsdp_plant_inputs_t &in) 
 
 // Root of a strictly decreasing f (a node's net inflow against its
 // pressure) at or above the floor: bracket around the guess, then Illinois
-// regula falsi. At the floor with outflow still winning, the node sits at
-// the floor (cavitation), as the chambers do.
+// regula falsi with a bisection every fourth step (the bracket always
+// shrinks, also when the root sits at one of its ends). Returns the sample
+// with the smallest flow imbalance. At the floor with outflow still winning,
+// the node sits at the floor (cavitation), as the chambers do.
 template <class F>
 double solve_node(F f, double guess, double p_floor) {
-    double lo = std::max(guess - 1e4, p_floor), hi = guess + 1e4;
+    double lo = std::max(guess - 1e4, p_floor), hi = lo + 2e4;
     double flo = f(lo), fhi = f(hi);
-    for (double span = 2e4; flo < 0.0; span *= 2.0) {
+    for (double span = 2e4; flo < 0.0; span *= 2.0) {   // the root lies below lo
         if (lo <= p_floor) return p_floor;
         hi = lo;
         fhi = flo;
         lo = std::max(lo - span, p_floor);
         flo = f(lo);
     }
-    for (double span = 2e4; fhi > 0.0 && hi < 1e9; span *= 2.0) {
+    for (double span = 2e4; fhi > 0.0; span *= 2.0) {   // the root lies above hi
+        if (hi >= 1e9) return hi;
         lo = hi;
         flo = fhi;
         hi += span;
         fhi = f(hi);
     }
-    double c = lo;
+    double best = std::fabs(flo) <= std::fabs(fhi) ? lo : hi;
+    double f_best = std::min(std::fabs(flo), std::fabs(fhi));
     int side = 0;
-    for (int i = 0; i < 100 && hi - lo > 1e-3 && flo != 0.0; ++i) {
-        c = (lo * fhi - hi * flo) / (fhi - flo);
+    for (int i = 0; i < 200 && f_best > 0.0 && hi - lo > 1e-9 * (1.0 + std::fabs(hi)); ++i) {
+        double c = (i % 4 == 3) ? 0.5 * (lo + hi) : (lo * fhi - hi * flo) / (fhi - flo);
+        if (!(c > lo && c < hi)) c = 0.5 * (lo + hi);
         const double fc = f(c);
+        if (std::fabs(fc) < f_best) {
+            best = c;
+            f_best = std::fabs(fc);
+        }
         if (fc > 0.0) {
             lo = c;
             flo = fc;
             if (side == 1) fhi *= 0.5;
             side = 1;
-        } else if (fc < 0.0) {
+        } else {
             hi = c;
             fhi = fc;
             if (side == -1) flo *= 0.5;
             side = -1;
-        } else {
-            return c;
         }
     }
-    return flo == 0.0 ? lo : c;
+    return best;
 }
 
-// Opening of a load-hold valve, 1. PVLH: from its spool state. POCV: a check
-// valve (free flow line -> chamber) that the other line's pressure also
-// opens once ratio * (p_pilot - pT) beats the chamber pressure on the seat.
-double hold_opening(const svsdp_plant_params_t &p, double spool, double p_line, double p_ch, double p_pilot) {
+// Opening of a load-hold valve, 1, from its state h. PVLH: h is the spool.
+// POCV: a check valve (free flow line -> chamber) that the pilot also opens
+// once ratio * (p_pilot - pT) beats the chamber pressure on the seat; h is
+// the pilot pressure, the other line's pressure behind the pilot piston's
+// lag (without it the two valves pilot each other within one step and
+// chatter).
+double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
     if (p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH) {
+        const double spool = h;
         // a seat valve: shut (no leakage) until the spool has travelled the overlap
         const double overlap = p.hold_valve_seat_overlap;
         return std::clamp((spool - overlap) / (1.0 - overlap), 0.0, 1.0);
     }
     const double pT = p.tank_pressure_Pa;
-    const double piloted = svsdp::check_opening(p, p.hold_pilot_ratio * (p_pilot - pT) - (p_ch - pT));
+    const double piloted = svsdp::check_opening(p, p.hold_pilot_ratio * (h - pT) - (p_ch - pT));
     return std::max(svsdp::check_opening(p, p_line - p_ch), piloted);
 }
 
@@ -126,12 +137,11 @@ struct Lines {
         const svsdp_plant_params_t &p = m.p;
         const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB];
         const double oa = open_a(), ob = open_b();
-        const double pilot_a = s[SVSDP_PLANT_PLB], pilot_b = s[SVSDP_PLANT_PLA];
         pla = solve_node([&](double pl) {
-            return net_a(pl, oa) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HA], pl, pA, pilot_a), pl, pA);
+            return net_a(pl, oa) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HA], pl, pA), pl, pA);
         }, s[SVSDP_PLANT_PLA], p_floor);
         plb = solve_node([&](double pl) {
-            return net_b(pl, ob) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HB], pl, pB, pilot_b), pl, pB);
+            return net_b(pl, ob) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HB], pl, pB), pl, pB);
         }, s[SVSDP_PLANT_PLB], p_floor);
     }
 };
@@ -159,8 +169,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     double pla = pA, plb = pB;
     if (hold) lines.solve(vapour_floor(p), pla, plb);
     const double open_a = lines.open_a(), open_b = lines.open_b();
-    const double hold_open_a = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA, s[SVSDP_PLANT_PLB]) : 1.0;
-    const double hold_open_b = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB, s[SVSDP_PLANT_PLA]) : 1.0;
+    const double hold_open_a = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA) : 1.0;
+    const double hold_open_b = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB) : 1.0;
     const double q_into_a = hold ? hold_flow(p, hold_open_a, pla, pA) : lines.net_a(pA, open_a);
     const double q_into_b = hold ? hold_flow(p, hold_open_b, plb, pB) : lines.net_b(pB, open_b);
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
@@ -200,9 +210,16 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     ds[SVSDP_PLANT_A] = a_dot;
     ds[SVSDP_PLANT_PLA] = 0.0;
     ds[SVSDP_PLANT_PLB] = 0.0;
-    const bool pvlh = p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH;
-    ds[SVSDP_PLANT_HA] = pvlh ? (h.h_a - s[SVSDP_PLANT_HA]) / p.hold_valve_time_constant_s : 0.0;
-    ds[SVSDP_PLANT_HB] = pvlh ? (h.h_b - s[SVSDP_PLANT_HB]) / p.hold_valve_time_constant_s : 0.0;
+    // PVLH spools follow their commands; POCV pilots the other line
+    if (p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH) {
+        ds[SVSDP_PLANT_HA] = (h.h_a - s[SVSDP_PLANT_HA]) / p.hold_valve_time_constant_s;
+        ds[SVSDP_PLANT_HB] = (h.h_b - s[SVSDP_PLANT_HB]) / p.hold_valve_time_constant_s;
+    } else if (p.load_hold_concept == SVSDP_PLANT_HOLD_POCV) {
+        ds[SVSDP_PLANT_HA] = (plb - s[SVSDP_PLANT_HA]) / p.hold_pilot_time_constant_s;
+        ds[SVSDP_PLANT_HB] = (pla - s[SVSDP_PLANT_HB]) / p.hold_pilot_time_constant_s;
+    } else {
+        ds[SVSDP_PLANT_HA] = ds[SVSDP_PLANT_HB] = 0.0;
+    }
 
     if (!out) return;
     out->x_m = x;
@@ -242,6 +259,9 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->q_hold_b_m3ps = q_into_b;
     out->hold_a_opening = hold_open_a;
     out->hold_b_opening = hold_open_b;
+    const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
+    out->p_pilot_a_Pa = pocv ? s[SVSDP_PLANT_HA] : 0.0;
+    out->p_pilot_b_Pa = pocv ? s[SVSDP_PLANT_HB] : 0.0;
     out->beta_a_Pa = beta_a;
     out->beta_b_Pa = beta_b;
     out->drive_limited = (a > a_hi || a < a_lo) ? 1 : 0;
@@ -316,8 +336,10 @@ extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_s
     s[SVSDP_PLANT_PM2] = p.tank_pressure_Pa;
     s[SVSDP_PLANT_PLA] = pA_Pa;  // lines start at their chamber's pressure,
     s[SVSDP_PLANT_PLB] = pB_Pa;  // PVLH valves open
-    s[SVSDP_PLANT_HA] = 1.0;
-    s[SVSDP_PLANT_HB] = 1.0;
+    // PVLH spools open; POCV pilots at the other line's pressure
+    const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
+    s[SVSDP_PLANT_HA] = pocv ? pB_Pa : 1.0;
+    s[SVSDP_PLANT_HB] = pocv ? pA_Pa : 1.0;
     state->t_s = 0.0;
     state->steps = 0;
     state->cavitation_events = 0;
@@ -341,10 +363,26 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
 
     State s = Eigen::Map<const State>(state->s);
-    // CVAP21 delivers into line A: the chamber itself without hold valves
+    // CVAP21 delivers into line A: the chamber itself without hold valves.
+    // Line A has no volume, so with hold valves the manifold and line A are
+    // solved together (line A's balance with the manifold's backward-Euler
+    // solution inside it); solving the manifold against last step's line
+    // pressure made a shut line A swing between relief and tank.
     const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
+    const double w0 = s[SVSDP_PLANT_W];
+    auto manifold_at = [&](double p_port) {
+        return solve_manifold(*model, s[SVSDP_PLANT_PM2], p_port, w0, dt_s, p_floor);
+    };
+    if (hold) {
+        const double open_a = svsdp::valve_opening(p, s[SVSDP_PLANT_YA]);
+        const double pA = s[SVSDP_PLANT_PA], h_a = s[SVSDP_PLANT_HA];
+        s[SVSDP_PLANT_PLA] = solve_node([&](double pl) {
+            const double qc = svsdp::check_flow(p, manifold_at(pl) - pl);
+            return Lines{*model, s, qc}.net_a(pl, open_a) - hold_flow(p, hold_opening(p, h_a, pl, pA), pl, pA);
+        }, s[SVSDP_PLANT_PLA], p_floor);
+    }
     const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
-    const double pm2 = solve_manifold(*model, s[SVSDP_PLANT_PM2], p_port_a, s[SVSDP_PLANT_W], dt_s, p_floor);
+    const double pm2 = manifold_at(p_port_a);
     const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
