@@ -192,3 +192,12 @@ def test_energy_counts_drawn_power_and_regeneration_apart():
     assert energy.hold_window([{"t_s": 1.0, "request": "move"}, {"t_s": 2.0, "request": "hold"},
                                {"t_s": 5.0, "request": "resume"}]) == (2.0, 5.0)
     assert energy.hold_window([{"t_s": 2.0, "request": "hold"}]) is None
+
+
+def test_the_float_build_holds_as_the_double_build(svsdp_run, runs):
+    """The Cortex-M4F configuration (svsdp_real = float) on fig14-load-hold."""
+    run = svsdp_run("fig14-load-hold", real="float")
+    assert_load_held(run, max_drift_m=0.1e-3, pressure_band_Pa=2e5,
+                     max_power_W=0.1 * runs["none"].summary["hold_power_W"])
+    assert run.summary["max_abs_tracking_error_outside_hold_m"] <= 0.5e-3
+    assert run.summary["energy_in_J"] == pytest.approx(runs["fig14"].summary["energy_in_J"], rel=0.01)
