@@ -102,6 +102,22 @@ def parse_overrides(items: list[str] | None) -> dict[str, dict[str, Any]]:
     return out
 
 
+def load_checked(path: str | pathlib.Path, expected: dict[str, str], overrides: dict | None = None) -> dict[str, float]:
+    """A config file of quantities only: overrides {dotted.key: value} applied
+    first, then every key known to `expected` {key: unit}, its unit and
+    status checked, none missing."""
+    doc = apply_overrides(load_yaml(path), overrides or {}, path)
+    values = {}
+    for key, node in iter_quantities(doc):
+        if key not in expected:
+            raise ConfigError(path, key, f"unknown key; known: {', '.join(sorted(expected))}")
+        values[key] = quantity(path, key, node, expected[key], require_status=True)
+    missing = sorted(set(expected) - set(values))
+    if missing:
+        raise ConfigError(path, missing[0], f"missing (unit '{expected[missing[0]]}')")
+    return values
+
+
 def apply_overrides(tree: dict, overrides: dict[str, Any], file) -> dict:
     """Set the `value` of each dotted key in a (copied) config tree. A key
     that is not a quantity of the tree is an error."""

@@ -68,17 +68,7 @@ def fault_names(bits: int) -> list[str]:
 
 def load_config(path: str | pathlib.Path, overrides: dict | None = None) -> dict[str, float]:
     """configs/controller.yaml, every key and unit checked."""
-    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
-    expected = {key: unit for key, (unit, _field) in TARGETS.items()} | ESTIMATES
-    values = {}
-    for key, node in config.iter_quantities(doc):
-        if key not in expected:
-            raise config.ConfigError(path, key, f"unknown key; known: {', '.join(sorted(expected))}")
-        values[key] = config.quantity(path, key, node, expected[key], require_status=True)
-    missing = sorted(set(expected) - set(values))
-    if missing:
-        raise config.ConfigError(path, missing[0], f"missing (unit '{expected[missing[0]]}')")
-    return values
+    return config.load_checked(path, {key: unit for key, (unit, _field) in TARGETS.items()} | ESTIMATES, overrides)
 
 
 class Controller:

@@ -48,17 +48,8 @@ def load_values(path: str | pathlib.Path | None = None, overrides: dict | None =
     """configs/vcd.yaml: every key known, its unit and status checked;
     overrides {dotted.key: value} replace values first."""
     path = pathlib.Path(path) if path else default_path()
-    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
-    expected = {row["name"]: row["unit"] for row in param_table()} | CONTROLLER_KEYS
-    values = {}
-    for key, node in config.iter_quantities(doc):
-        if key not in expected:
-            raise config.ConfigError(path, key, f"unknown key; known: {', '.join(sorted(expected))}")
-        values[key] = config.quantity(path, key, node, expected[key], require_status=True)
-    missing = sorted(set(expected) - set(values))
-    if missing:
-        raise config.ConfigError(path, missing[0], f"missing (unit '{expected[missing[0]]}')")
-    return values
+    return config.load_checked(path, {row["name"]: row["unit"] for row in param_table()} | CONTROLLER_KEYS,
+                               overrides)
 
 
 class Vcd:

@@ -1,9 +1,8 @@
 // Parameter table and validation (svsdp_plant_create).
 #include <cmath>
 #include <cstddef>
-#include <cstdarg>
-#include <cstdio>
 
+#include "param_error.hpp"
 #include "svsdp_plant.h"
 
 namespace {
@@ -75,15 +74,6 @@ const double *field(const svsdp_plant_params_t *p, const svsdp_plant_param_info_
     return reinterpret_cast<const double *>(reinterpret_cast<const char *>(p) + row.offset);
 }
 
-int fail(char *err, size_t n, const char *fmt, ...) {
-    if (err && n) {
-        va_list args;
-        va_start(args, fmt);
-        std::vsnprintf(err, n, fmt, args);
-        va_end(args);
-    }
-    return SVSDP_PLANT_E_PARAM;
-}
 
 }  // namespace
 
@@ -102,32 +92,32 @@ extern "C" int svsdp_plant_create(svsdp_plant_model_t *model,
         const double *v = field(params, row);
         for (size_t k = 0; k < row.count; ++k) {
             if (!std::isfinite(v[k]) || v[k] < row.min || v[k] > row.max)
-                return fail(err, err_size,
+                return svsdp::param_error(err, err_size,
                             "plant parameter '%s' = %g is outside [%g, %g] %s", row.name,
                             v[k], row.min, row.max, row.unit);
         }
     }
     const svsdp_plant_params_t &p = *params;
     if (p.rod_diameter_m >= p.piston_diameter_m)
-        return fail(err, err_size, "plant parameter '%s' = %g m must be below the piston diameter %g m",
+        return svsdp::param_error(err, err_size, "plant parameter '%s' = %g m must be below the piston diameter %g m",
                     "cylinder.rod_diameter", p.rod_diameter_m, p.piston_diameter_m);
     if (p.stribeck_friction_N < p.coulomb_friction_N)
-        return fail(err, err_size, "plant parameter '%s' = %g N must be at least the coulomb friction %g N",
+        return svsdp::param_error(err, err_size, "plant parameter '%s' = %g N must be at least the coulomb friction %g N",
                     "mechanics.stribeck_friction", p.stribeck_friction_N, p.coulomb_friction_N);
     if (p.check_full_open_pressure_Pa <= p.check_cracking_pressure_Pa)
-        return fail(err, err_size, "plant parameter '%s' = %g Pa must exceed the cracking pressure %g Pa",
+        return svsdp::param_error(err, err_size, "plant parameter '%s' = %g Pa must exceed the cracking pressure %g Pa",
                     "check_valves.full_open_pressure", p.check_full_open_pressure_Pa,
                     p.check_cracking_pressure_Pa);
     const double *table = p.valve_opening_at_command;
     if (table[0] != 0.0 || table[SVSDP_PLANT_VALVE_TABLE_POINTS - 1] != 1.0)
-        return fail(err, err_size, "plant parameter '%s' starts at %g and ends at %g (1), expected 0 and 1",
+        return svsdp::param_error(err, err_size, "plant parameter '%s' starts at %g and ends at %g (1), expected 0 and 1",
                     "valve.opening_at_command", table[0], table[SVSDP_PLANT_VALVE_TABLE_POINTS - 1]);
     for (int i = 1; i < SVSDP_PLANT_VALVE_TABLE_POINTS; ++i)
         if (table[i] <= table[i - 1])
-            return fail(err, err_size, "plant parameter '%s' = %g (1) at command %g is not above the previous point (must increase strictly)",
+            return svsdp::param_error(err, err_size, "plant parameter '%s' = %g (1) at command %g is not above the previous point (must increase strictly)",
                         "valve.opening_at_command", table[i], 0.1 * i);
     if (p.load_hold_concept < SVSDP_PLANT_HOLD_NONE || p.load_hold_concept > SVSDP_PLANT_HOLD_PVLH)
-        return fail(err, err_size, "plant parameter '%s' = %d is not one of 0 (none), 1 (pocv), 2 (pvlh)",
+        return svsdp::param_error(err, err_size, "plant parameter '%s' = %d is not one of 0 (none), 1 (pocv), 2 (pvlh)",
                     "load_hold.concept", p.load_hold_concept);
     model->p = p;
     const double pi = 3.14159265358979323846;

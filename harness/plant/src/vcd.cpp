@@ -18,11 +18,10 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstddef>
-#include <cstdio>
 
 #include "components.hpp"
+#include "param_error.hpp"
 #include "svsdp_vcd.h"
 
 namespace {
@@ -42,15 +41,6 @@ const svsdp_plant_param_info_t kTable[] = {
 #undef ROW
 constexpr size_t kCount = sizeof(kTable) / sizeof(kTable[0]);
 
-int fail(char *err, size_t n, const char *fmt, ...) {
-    if (err && n) {
-        va_list args;
-        va_start(args, fmt);
-        std::vsnprintf(err, n, fmt, args);
-        va_end(args);
-    }
-    return SVSDP_PLANT_E_PARAM;
-}
 
 using State = Eigen::Matrix<double, SVSDP_VCD_NSTATE, 1>;
 
@@ -156,16 +146,16 @@ extern "C" int svsdp_vcd_create(svsdp_vcd_model_t *model, const svsdp_plant_mode
     for (const auto &row : kTable) {
         const double v = *reinterpret_cast<const double *>(reinterpret_cast<const char *>(params) + row.offset);
         if (!std::isfinite(v) || v < row.min || v > row.max)
-            return fail(err, err_size, "vcd parameter '%s' = %g is outside [%g, %g] %s", row.name, v,
+            return svsdp::param_error(err, err_size, "vcd parameter '%s' = %g is outside [%g, %g] %s", row.name, v,
                         row.min, row.max, row.unit);
     }
     // A model not made by svsdp_plant_create (e.g. zeroed) has no areas.
     if (!(cylinder->area_a_m2 > 0.0 && cylinder->area_b_m2 > 0.0 && cylinder->p.moving_mass_kg > 0.0))
-        return fail(err, err_size, "vcd cylinder model is not valid (area_a %g m^2, area_b %g m^2): "
+        return svsdp::param_error(err, err_size, "vcd cylinder model is not valid (area_a %g m^2, area_b %g m^2): "
                     "make it with svsdp_plant_create", cylinder->area_a_m2, cylinder->area_b_m2);
     const double pT = cylinder->p.tank_pressure_Pa;
     if (params->supply_pressure_Pa <= pT + 10.0 * params->valve_laminar_pressure_Pa)
-        return fail(err, err_size, "vcd parameter '%s' = %g Pa must exceed the tank pressure %g Pa "
+        return svsdp::param_error(err, err_size, "vcd parameter '%s' = %g Pa must exceed the tank pressure %g Pa "
                     "by at least 10 laminar pressures (%g Pa)", "supply.pressure",
                     params->supply_pressure_Pa, pT, 10.0 * params->valve_laminar_pressure_Pa);
     model->p = *params;
