@@ -6,6 +6,7 @@
 #include "rt_can_frames.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -208,26 +209,31 @@ static void encode_drive_command(rt_can_map_t *m, const rt_outputs_t *out, rt_ca
     put(f, SVSDP_DBC_DRIVE_COMMAND_FRAME_ID, svsdp_dbc_drive_command_pack(f->data, &msg, sizeof f->data));
 }
 
-static uint16_t encode_valve(double cmd, double lsb, int which, rt_io_counters_t *c)
+/* A 16-bit valve command signal through its cantools-generated functions. */
+typedef struct {
+    uint16_t (*encode)(double value);
+    double (*decode)(uint16_t value);
+    bool (*in_range)(uint16_t value);
+    bool (*in_phys_range)(double value);
+} valve_signal_t;
+
+#define VALVE_SIGNAL(prefix) {prefix##_encode, prefix##_decode, prefix##_is_in_range, prefix##_is_in_phys_range}
+static const valve_signal_t valve_a = VALVE_SIGNAL(svsdp_dbc_valve_command_valve_a);
+static const valve_signal_t valve_b = VALVE_SIGNAL(svsdp_dbc_valve_command_valve_b);
+static const valve_signal_t hold_valve_a = VALVE_SIGNAL(svsdp_dbc_hold_valve_command_hold_valve_a);
+static const valve_signal_t hold_valve_b = VALVE_SIGNAL(svsdp_dbc_hold_valve_command_hold_valve_b);
+#undef VALVE_SIGNAL
+
+/* A valve command not finite or outside its DBC range is counted and sent
+ * as 0: closed (a proportional valve shut, a load-hold valve clamping). */
+static uint16_t encode_valve(const valve_signal_t *sig, double cmd, double lsb, rt_io_counters_t *c)
 {
-    if (which == 0) {
-        if (!svsdp_dbc_valve_command_valve_a_is_in_phys_range(cmd)) {
-            c->out_of_range++;
-            cmd = 0.0;
-        }
-        uint16_t raw = svsdp_dbc_valve_command_valve_a_encode(
-            to_nearest(cmd, svsdp_dbc_valve_command_valve_a_decode(0), lsb));
-        return svsdp_dbc_valve_command_valve_a_is_in_range(raw) ? raw
-                                                                 : svsdp_dbc_valve_command_valve_a_encode(0.0);
-    }
-    if (!svsdp_dbc_valve_command_valve_b_is_in_phys_range(cmd)) {
+    if (!sig->in_phys_range(cmd)) {
         c->out_of_range++;
         cmd = 0.0;
     }
-    uint16_t raw = svsdp_dbc_valve_command_valve_b_encode(
-        to_nearest(cmd, svsdp_dbc_valve_command_valve_b_decode(0), lsb));
-    return svsdp_dbc_valve_command_valve_b_is_in_range(raw) ? raw
-                                                             : svsdp_dbc_valve_command_valve_b_encode(0.0);
+    uint16_t raw = sig->encode(to_nearest(cmd, sig->decode(0), lsb));
+    return sig->in_range(raw) ? raw : sig->encode(0.0);
 }
 
 static void encode_valve_command(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
@@ -235,36 +241,10 @@ static void encode_valve_command(rt_can_map_t *m, const rt_outputs_t *out, rt_ca
 {
     struct svsdp_dbc_valve_command_t msg;
     svsdp_dbc_valve_command_init(&msg);
-    msg.valve_a = encode_valve(out->valve_a_cmd, m->valve_a_lsb, 0, c);
-    msg.valve_b = encode_valve(out->valve_b_cmd, m->valve_b_lsb, 1, c);
+    msg.valve_a = encode_valve(&valve_a, out->valve_a_cmd, m->valve_a_lsb, c);
+    msg.valve_b = encode_valve(&valve_b, out->valve_b_cmd, m->valve_b_lsb, c);
     memset(f->data, 0, sizeof f->data);
     put(f, SVSDP_DBC_VALVE_COMMAND_FRAME_ID, svsdp_dbc_valve_command_pack(f->data, &msg, sizeof f->data));
-}
-
-/* A load-hold valve command as encode_valve: not finite or outside [0, 1]
- * is counted and sent as 0, closed (the load stays clamped). */
-static uint16_t encode_hold_valve(double cmd, double lsb, int which, rt_io_counters_t *c)
-{
-    if (which == 0) {
-        if (!svsdp_dbc_hold_valve_command_hold_valve_a_is_in_phys_range(cmd)) {
-            c->out_of_range++;
-            cmd = 0.0;
-        }
-        uint16_t raw = svsdp_dbc_hold_valve_command_hold_valve_a_encode(
-            to_nearest(cmd, svsdp_dbc_hold_valve_command_hold_valve_a_decode(0), lsb));
-        return svsdp_dbc_hold_valve_command_hold_valve_a_is_in_range(raw)
-                   ? raw
-                   : svsdp_dbc_hold_valve_command_hold_valve_a_encode(0.0);
-    }
-    if (!svsdp_dbc_hold_valve_command_hold_valve_b_is_in_phys_range(cmd)) {
-        c->out_of_range++;
-        cmd = 0.0;
-    }
-    uint16_t raw = svsdp_dbc_hold_valve_command_hold_valve_b_encode(
-        to_nearest(cmd, svsdp_dbc_hold_valve_command_hold_valve_b_decode(0), lsb));
-    return svsdp_dbc_hold_valve_command_hold_valve_b_is_in_range(raw)
-               ? raw
-               : svsdp_dbc_hold_valve_command_hold_valve_b_encode(0.0);
 }
 
 static void encode_hold_valve_command(rt_can_map_t *m, const rt_outputs_t *out, rt_can_frame_t *f,
@@ -272,8 +252,8 @@ static void encode_hold_valve_command(rt_can_map_t *m, const rt_outputs_t *out, 
 {
     struct svsdp_dbc_hold_valve_command_t msg;
     svsdp_dbc_hold_valve_command_init(&msg);
-    msg.hold_valve_a = encode_hold_valve(out->hold_valve_a_cmd, m->hold_valve_a_lsb, 0, c);
-    msg.hold_valve_b = encode_hold_valve(out->hold_valve_b_cmd, m->hold_valve_b_lsb, 1, c);
+    msg.hold_valve_a = encode_valve(&hold_valve_a, out->hold_valve_a_cmd, m->hold_valve_a_lsb, c);
+    msg.hold_valve_b = encode_valve(&hold_valve_b, out->hold_valve_b_cmd, m->hold_valve_b_lsb, c);
     memset(f->data, 0, sizeof f->data);
     put(f, SVSDP_DBC_HOLD_VALVE_COMMAND_FRAME_ID,
         svsdp_dbc_hold_valve_command_pack(f->data, &msg, sizeof f->data));
