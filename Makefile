@@ -154,7 +154,7 @@ runtime: deps $(RUNTIME_BIN)
 # Runtime test programs: C unit tests (cmocka) and the helpers the pytest
 # suites start as processes.
 RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan $(BUILD)/tests/test_slcan
-RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo $(BUILD)/tests/slcan_loop
+RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo $(BUILD)/tests/slcan_loop $(BUILD)/tests/slcan_rig
 CAN_SRC := runtime/src/rt_io_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c runtime/src/rt_socketcan.c
 
 $(BUILD)/tests/test_slcan: runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
@@ -165,6 +165,14 @@ $(BUILD)/tests/test_slcan: runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_db
 $(BUILD)/tests/slcan_loop: runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c -lm -o $@
+
+# The deterministic rig of the SLCAN end-to-end tests: plant + DBC frames on a pty.
+$(BUILD)/tests/slcan_rig: runtime/tests/slcan_rig.c $(BUILD)/obj/runtime/rt_slcan.o $(BUILD)/obj/runtime/rt_config.o \
+		$(GEN)/svsdp_dbc.o $(RUNTIME_HDR) $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -c runtime/tests/slcan_rig.c -o $(BUILD)/obj/slcan_rig.o
+	$(CXX) $(BUILD)/obj/slcan_rig.o $(BUILD)/obj/runtime/rt_slcan.o $(BUILD)/obj/runtime/rt_config.o \
+	  $(GEN)/svsdp_dbc.o $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB) -lcyaml -lutil -lm -o $@
 
 $(BUILD)/tests/test_spsc: runtime/tests/test_spsc.c runtime/src/rt_spsc.h
 	@mkdir -p $(dir $@)

@@ -38,3 +38,41 @@ supervisor:
   pressurize_period: {value: 0.8, unit: s, status: design, ref: PM}
   safe_valve_a_cmd: {value: 0.0, unit: "1", status: design, ref: PM, note: "closed: keep the load where it is"}
   safe_valve_b_cmd: {value: 0.0, unit: "1", status: design, ref: PM}
+  drive_enable_timeout: {value: 0.2, unit: s, status: design, ref: PM, note: "the power stage must report enabled (DriveFeedback.Status bit 0) this long after ENABLE"}
+  speed_deviation: {value: 20.0, unit: rad/s, status: design, ref: PM, note: "|speed - first-order drive model| allowed; fig. 9/10/14 peak 31 rad/s for under 5 ms (at READY)"}
+  speed_deviation_time: {value: 0.05, unit: s, status: design, ref: PM, note: "... for at most this long"}
+  crosscheck_speed_min: {value: 20.0, unit: rad/s, status: design, ref: PM, note: "the position cross-check runs above this motor speed (moving, not just the level flow)"}
+  crosscheck_displacement: {value: 1.0e-3, unit: m, status: design, ref: PM, note: "window of piston travel the pump flow implies (8 ms at 0.125 m/s)"}
+  crosscheck_ratio_min: {value: 0.5, unit: "1", status: design, ref: PM, note: "measured / implied travel; fig. 9/10/14 stay in 0.8 .. 1.25"}
+  crosscheck_ratio_max: {value: 2.0, unit: "1", status: design, ref: PM}
+  position_stuck_time: {value: 0.0, unit: s, status: design, ref: PM, note: "bit-identical position allowed this long; 0 = off (the simulated and the bench sensors have no noise; set it for a noisy sensor)"}
+  pressure_stuck_time: {value: 0.0, unit: s, status: design, ref: PM, note: "the same for each pressure; 0 = off"}
+
+limits:
+  pressure_limit: {value: 220.0e5, unit: Pa, status: design, ref: PM, note: "the motion yields at this chamber pressure: below the 250 bar relief setting (plant.yaml relief_valves.setting)"}
+  pressure_limit_time_constant: {value: 0.02, unit: s, status: design, ref: PM, note: "approach of a blocked piston's pressure to the limit"}
+  quick_stop_deceleration: {value: 2.0, unit: m/s^2, status: design, ref: PM, note: "STOP 1 (QUICK_STOP, fault reactions): 4 x trajectory.a_max"}
+  quick_stop_jerk: {value: 50.0, unit: m/s^3, status: design, ref: PM, note: "STOP 1 jerk limit"}
+
+# The stop category (IEC 60204-1) each fault reacts with, like CiA 402's
+# fault reaction option code: 0 drive disabled at once, valves safe; 1
+# quick-stop deceleration, then disabled; 2 normal deceleration, then FAULT
+# holding the position with the drive enabled. Faults that leave nothing to
+# decelerate with (a sensor or the drive gone or wrong) must be 0.
+fault_reaction:
+  sensor_invalid: {value: 0, unit: "1", status: design, ref: PM, note: "a NaN/inf measurement: 0 only"}
+  position_range: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  pressure_range: {value: 0, unit: "1", status: design, ref: PM, note: "pressure outside [-1 bar, supervisor.pressure_max]: above the relief setting it is a broken sensor; 1 allowed"}
+  speed_range: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  position_rate: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  pressure_rate: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  following_error: {value: 1, unit: "1", status: design, ref: PM}
+  pressurize_timeout: {value: 0, unit: "1", status: design, ref: PM, note: "nothing moves while pressurizing"}
+  external: {value: 1, unit: "1", status: design, ref: PM, note: "cycle overruns (runtime.yaml cycle.overrun_policy: fault)"}
+  control_invalid: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  stale_input: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  drive_fault: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  drive_not_ready: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  position_frozen: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  speed_deviation: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}
+  sensor_stuck: {value: 0, unit: "1", status: design, ref: PM, note: "0 only"}

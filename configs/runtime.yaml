@@ -13,7 +13,7 @@ cycle:
   overrun_policy: skip              # skip: drop the missed cycles; fault: fault after overrun_fault_count in a row
   overrun_fault_count: {value: 3, unit: "1", note: "consecutive overruns that fault (policy fault); >= 1"}
   duration: {value: 17.5, unit: s, note: "run time; 0 = until stopped (SIGINT/SIGTERM); 17.5 s covers fig. 9"}
-  stop_ramp: {value: 0.2, unit: s, note: "controlled stop: the speed reference ramps to zero in this time"}
+  stop_time: {value: 0.5, unit: s, note: "the stop at exit is a QUICK_STOP (STOP 1: quick-stop deceleration, then disabled); a DISABLE (STOP 0) follows when it has not ended within this time; > 0"}
   progress_period: {value: 1.0, unit: s, note: "period of the progress line on stdout; 0 = none"}
 
 realtime:
@@ -24,7 +24,8 @@ realtime:
 
 io:
   default: sim                      # sim | slcan:DEVICE | socketcan:IFACE (--io overrides)
-  input_timeout_periods: {value: 3, unit: "1", note: "an input is stale after this many periods without a frame"}
+  input_timeout_periods: {value: 3, unit: "1", note: "an input is stale after this many periods without a frame; 1 .. 100000"}
+  enable_wait: {value: 0.5, unit: s, note: "an ENABLE before every input is fresh waits this long, then is refused INPUTS_NOT_READY; 0 = refused at once"}
   can_bitrate: {value: 1000000, unit: bit/s, note: "CAN bitrate (SLCAN: 10k 20k 50k 100k 125k 250k 500k 800k 1M)"}
   dbc: svsdp.dbc                    # the CAN database the frames are coded with
 
@@ -44,11 +45,17 @@ dds:
   enabled: true
   domain_id: {value: 0, unit: "1", note: "DDS domain 0..230"}
   telemetry_decimation: {value: 10, unit: "1", note: "publish telemetry every Nth cycle; >= 1"}
-  config: cyclonedds.xml            # Cyclone DDS XML (sets CYCLONEDDS_URI); "" = Cyclone's defaults
+  scope: loopback                   # loopback: this host only (built-in configuration); network: as dds.config says
+  command_rate_limit: {value: 100, unit: 1/s, note: "commands per second from one writer (a burst of 10 first); more are rejected RATE_LIMITED; the stop commands are never limited"}
+  config: ""                        # Cyclone DDS XML; "" with scope loopback; required with scope network
 
-# The built-in program: requests enable disable move hold resume reset_fault;
-# states DISABLED PRESSURIZING READY TRACKING HOLD FAULT.
-program_autostart: true             # run it from the first cycle; false: on the DDS command START_TRAJECTORY
+# The built-in program: requests enable disable move hold resume reset_fault
+# stop quick_stop; states DISABLED PRESSURIZING READY TRACKING HOLD FAULT
+# STOPPING. It runs from the first cycle only with --io sim (when
+# program_autostart is true) or with --autostart: on real I/O nothing moves
+# until an operator sends ENABLE and then START_TRAJECTORY (its moves) or
+# MOVE_TO over DDS. A stop command or a fault ends it.
+program_autostart: true             # --io sim: run it from the first cycle; false: wait for the commands
 program:
   - {request: enable}
   - {wait_state: READY}

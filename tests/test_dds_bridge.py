@@ -176,9 +176,11 @@ def test_types_round_trip():
                           latency_p999_s=3e-5, latency_max_s=4e-5, exec_max_s=5e-6, rx_frames=1, tx_frames=2,
                           unknown_id=0, wrong_dlc=0, out_of_range=0, malformed=0, overflow=0, input_timeouts=0,
                           commands_accepted=4, commands_rejected=1, last_command_id=9,
-                          last_rejection="9 MOVE_TO: out of range")
+                          last_rejection="9 MOVE_TO: out of range", command_rejections="TARGET_BEYOND_LIMIT=1",
+                          setpoints_accepted=2, setpoints_rejected=1, last_setpoint_rejection="3 nan m: TARGET_INVALID",
+                          stale_inputs="POSITION", drive_status=1, fault_cycle=12, fault_time_s=1234.5)
     assert dds_types.Status.deserialize(st.serialize()) == st
-    cmd = dds_types.Command(id=1, kind=CommandKind.COMMAND_MOVE_TO, target_m=0.25)
+    cmd = dds_types.Command(id=1, kind=CommandKind.COMMAND_MOVE_TO.value, target_m=0.25)
     assert dds_types.Command.deserialize(cmd.serialize()) == cmd
 
 
@@ -247,12 +249,19 @@ def test_commands_come_back_in_the_status(client, start_echo):
              (CommandKind.COMMAND_MOVE_TO, math.nan), (CommandKind.COMMAND_MOVE_TO, 1e9),
              (CommandKind.COMMAND_MOVE_TO, -math.inf), (CommandKind.COMMAND_HOLD, math.nan),
              (CommandKind.COMMAND_RESUME, math.nan), (CommandKind.COMMAND_START_TRAJECTORY, math.nan),
-             (CommandKind.COMMAND_RESET_FAULT, math.nan), (CommandKind.COMMAND_DISABLE, 5e-324)]
+             (CommandKind.COMMAND_RESET_FAULT, math.nan), (CommandKind.COMMAND_DISABLE, 5e-324),
+             (CommandKind.COMMAND_STOP, math.nan), (CommandKind.COMMAND_QUICK_STOP, math.nan), (99, 0.5)]
+    stops = {CommandKind.COMMAND_DISABLE, CommandKind.COMMAND_STOP, CommandKind.COMMAND_QUICK_STOP,
+             CommandKind.COMMAND_HOLD}
     for kind, target in cases:
         cid = client.send_command(kind, target)
         st = client.wait_for(lambda s: s.last_command_id == cid, timeout_s=5)
+        value = kind if isinstance(kind, int) else kind.value
+        if kind in stops:   # through the stop word: the kind and the id, no target
+            assert st.last_rejection == f"echo {cid} {value} stop"
+            continue
         got_id, got_kind, got_target = parse_echo(st.last_rejection)
-        assert (got_id, got_kind) == (cid, kind.value)
+        assert (got_id, got_kind) == (cid, value)   # an unknown kind arrives as it is (the cycle rejects it)
         assert same_float(got_target, target), (st.last_rejection, target)
     st = client.wait_for(lambda s: s.commands_accepted == len(cases), timeout_s=5)
     assert st.running
@@ -265,9 +274,50 @@ def test_command_burst_is_delivered_in_order(client, start_echo):
     n = 300  # more than the bridge's queue (64): the rest waits in the reader
     ids = [client.send_command(CommandKind.COMMAND_MOVE_TO, 0.001 * i, id=1000 + i) for i in range(n)]
     st = client.wait_for(lambda s: s.commands_accepted >= n, timeout_s=10)
-    assert st.commands_accepted == n, "every command once"
+    assert st.commands_accepted == n and st.commands_rejected == 0, "every command once"
     assert st.last_command_id == ids[-1], "in order: the last one last"
     assert parse_echo(st.last_rejection)[:2] == (ids[-1], CommandKind.COMMAND_MOVE_TO.value)
+
+
+@needs_echo
+def test_rate_limit_per_writer_and_stops_never_limited(client, domain_id, start_echo):
+    """dds.command_rate_limit: a writer gets a burst of 10, then the rate;
+    the rest is counted (commands_rejected here), never queued. A stop
+    command in the middle of the flood still arrives, and another writer
+    has a budget of its own."""
+    start_echo("--duration", "20", "--rate-limit", "20")
+    assert client.wait_matched(10)
+    start = time.monotonic()
+    n = 200
+    for i in range(n):
+        client.send_command(CommandKind.COMMAND_RESUME, id=1 + i)
+        if i == n // 2:
+            client.send_command(CommandKind.COMMAND_DISABLE, id=5000)
+    elapsed = time.monotonic() - start
+    st = client.wait_for(lambda s: s.commands_accepted + s.commands_rejected >= n + 1, timeout_s=10)
+    popped = st.commands_accepted - 1                    # the DISABLE came through the stop word
+    assert 10 <= popped <= 10 + 20 * elapsed + 2, (popped, elapsed)
+    assert st.commands_rejected == n - popped
+    other = RuntimeClient(domain_id, DDS_XML)
+    try:
+        assert other.wait_matched(10)
+        for i in range(5):
+            other.send_command(CommandKind.COMMAND_RESUME, id=9000 + i)
+        st = client.wait_for(lambda s: s.last_command_id == 9004, timeout_s=5)
+        assert st.commands_rejected == n - popped        # a fresh writer's five all passed
+    finally:
+        other.close()
+
+
+def test_the_runtimes_built_in_loopback_configuration_is_configs_cyclonedds_xml():
+    """dds.scope loopback uses a configuration compiled into the runtime;
+    the clients use configs/cyclonedds.xml: the two must say the same."""
+    text = (ROOT / "runtime" / "src" / "rt_dds.c").read_text()
+    macro = re.search(r"#define RT_DDS_LOOPBACK_XML(.*?)\n\n", text, re.S).group(1)
+    built_in = "".join(re.findall(r'"((?:[^"\\]|\\.)*)"', macro)).replace('\\"', '"')
+    xml = re.sub(r"<!--.*?-->", "", DDS_XML.read_text(), flags=re.S)
+    xml = re.sub(r"<\?xml[^>]*\?>", "", xml)
+    assert re.sub(r">\s+<", "><", xml.strip()) == built_in
 
 
 @needs_echo

@@ -12,6 +12,7 @@ import pytest
 from svsdp import controller as cm
 from svsdp.lib import REALS
 from svsdp.plant import load_params
+from synthetic import QUIET_MONITORS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 ST = {name: i for i, name in enumerate(cm.STATES)}
@@ -21,7 +22,7 @@ X0, P_OK, DT = 0.3, 35.0e5, 1.0e-3
 
 @pytest.fixture(scope="module")
 def cv():
-    return cm.load_config(ROOT / "configs" / "controller.yaml")
+    return cm.load_config(ROOT / "configs" / "controller.yaml", QUIET_MONITORS)   # synthetic measurements
 
 
 def make(concept: str, real: str, cv) -> cm.Controller:

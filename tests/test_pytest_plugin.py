@@ -228,7 +228,8 @@ def test_runtime_fixture_slcan(pytester):
             with svsdp_runtime("slcan", initial=(0.30, 17.3e5, 25.0e5)) as rt:
                 rt.client.send_command("ENABLE")
                 rt.client.wait_for(lambda s: s.state_name == "READY", 30.0)
-                assert rt.peer.steps > 100 and abs(rt.plant.outputs["x_m"] - 0.30) < 5e-3
+                rig = rt.rig.report()
+                assert rig["drive_commands"] > 100 and abs(rig["x_m"] - 0.30) < 5e-3
                 rt.client.send_command("DISABLE")
                 rt.client.wait_for(lambda s: s.state_name == "DISABLED", 5.0)
                 assert rt.stop() == 0, rt.stderr

@@ -63,7 +63,7 @@ def wrong_unit(cfg):
 
 def out_of_range(cfg):
     edit(cfg / "runtime.yaml", lambda d: d["cycle"]["period"].update(value=5.0))
-    return "runtime.yaml", ["cycle.period", "value 5 s", "expected (0, 0.1] s"]
+    return "runtime.yaml", ["cycle.period", "value 5 s", "expected [0.0001, 0.1] s"]
 
 
 def not_an_integer(cfg):
@@ -82,8 +82,8 @@ def not_a_boolean(cfg):
 
 
 def missing_key(cfg):
-    edit(cfg / "runtime.yaml", lambda d: d["cycle"].pop("stop_ramp"))
-    return "runtime.yaml", ["cycle.stop_ramp", "missing", "expected a quantity {value, unit: 's'}"]
+    edit(cfg / "runtime.yaml", lambda d: d["cycle"].pop("stop_time"))
+    return "runtime.yaml", ["cycle.stop_time", "missing", "expected a quantity {value, unit: 's'}"]
 
 
 def unknown_request(cfg):

@@ -39,7 +39,7 @@ def test_commands_over_dds_move_the_cylinder(runtime_and_client):
     client.wait_for(state_is("READY"), 15.0)
 
     # rejected, never applied: NaN, out of range, not allowed in READY, unknown program state
-    for kind, target, reason in (("MOVE_TO", math.nan, "TARGET_INVALID"), ("MOVE_TO", 5.0, "TARGET_INVALID"),
+    for kind, target, reason in (("MOVE_TO", math.nan, "TARGET_INVALID"), ("MOVE_TO", 5.0, "TARGET_BEYOND_LIMIT"),
                                  ("RESUME", math.nan, "NOT_IN_THIS_STATE")):
         cid = client.send_command(kind, target)
         status = client.wait_for(lambda s, cid=cid: s.last_command_id == cid and str(cid) in s.last_rejection, 5.0)
@@ -71,6 +71,8 @@ def test_commands_over_dds_move_the_cylinder(runtime_and_client):
     info = summary(out)
     assert info["commands_rejected"] == rejected and info["commands_accepted"] == 3   # ENABLE, MOVE_TO, DISABLE
     assert "TARGET_INVALID" in info["last_rejection"] or "NOT_IN_THIS_STATE" in info["last_rejection"]
+    assert info["setpoints_accepted"] == 1 and info["setpoints_rejected"] == 0
+    assert "TARGET_BEYOND_LIMIT=1" in info["command_rejections"] and "TARGET_INVALID=1" in info["command_rejections"]
 
 
 def test_telemetry_is_decimated(runtime_and_client):

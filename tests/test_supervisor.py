@@ -17,6 +17,7 @@ import pytest
 from svsdp import controller as cm
 from svsdp.lib import REALS
 from svsdp.plant import load_params
+from synthetic import QUIET_MONITORS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLANT_YAML = ROOT / "configs" / "plant.yaml"
@@ -25,7 +26,8 @@ CONTROLLER_YAML = ROOT / "configs" / "controller.yaml"
 ST = {name: i for i, name in enumerate(cm.STATES)}
 RF = {name: i for i, name in enumerate(cm.REFUSALS)}
 FT = {name: 1 << i for i, name in enumerate(cm.FAULTS)}
-REQUESTS = ["enable", "disable", "move", "hold", "resume", "reset_fault"]
+REQUESTS = ["enable", "disable", "move", "hold", "resume", "reset_fault", "stop", "quick_stop"]
+STOPS = {"disable", "stop", "quick_stop"}   # never refused (tests/test_safety.py has what each does)
 
 X0 = 0.3          # m
 P_OK = 35.0e5     # Pa, above pset (30 bar)
@@ -39,9 +41,14 @@ def plant_params():
     return load_params(PLANT_YAML)
 
 
+# Synthetic measurements (synthetic.py); every fault reacts with STOP 0 here:
+# the STOP 1 and STOP 2 reactions are tests/test_safety.py's.
+STOP0_EVERYWHERE = {key: 0 for key in cm.FAULT_REACTIONS}
+
+
 @pytest.fixture(scope="module")
 def cv():
-    return cm.load_config(CONTROLLER_YAML)
+    return cm.load_config(CONTROLLER_YAML, QUIET_MONITORS | STOP0_EVERYWHERE)
 
 
 @pytest.fixture(params=REALS)
@@ -177,12 +184,12 @@ class Drive:
 ALL_STATES = ["DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT"]
 ENABLED_STATES = ["PRESSURIZING", "READY", "TRACKING", "HOLD"]
 ALLOWED = {
-    "DISABLED": {"enable", "disable"},
-    "PRESSURIZING": {"disable"},
-    "READY": {"disable", "move", "hold"},
-    "TRACKING": {"disable", "hold"},
-    "HOLD": {"disable", "resume"},
-    "FAULT": {"reset_fault"},
+    "DISABLED": {"enable"} | STOPS,
+    "PRESSURIZING": STOPS,
+    "READY": {"move", "hold"} | STOPS,
+    "TRACKING": {"hold"} | STOPS,
+    "HOLD": {"resume"} | STOPS,
+    "FAULT": {"reset_fault"} | STOPS,
 }
 # FAULT reached from several states: the refusals must not depend on the way in
 FAULT_VARIANTS = ["FAULT", "FAULT_FROM_PRESSURIZING", "FAULT_FROM_TRACKING", "FAULT_FROM_HOLD",
@@ -435,9 +442,9 @@ def test_request_not_allowed_in_the_state_is_refused(d, state, req):
 
 
 @pytest.mark.parametrize("state", FAULT_VARIANTS)
-@pytest.mark.parametrize("req", ["enable", "disable", "move", "hold", "resume"])
+@pytest.mark.parametrize("req", ["enable", "move", "hold", "resume"])
 def test_every_request_but_reset_is_refused_in_fault_whatever_the_way_in(d, state, req):
-    # supervisor.h: IN_FAULT for any request but RESET_FAULT while in FAULT. A fault
+    # supervisor.h: IN_FAULT for any request but RESET_FAULT and the stops while in FAULT. A fault
     # that interrupts a move or a stop leaves the trajectory "moving"; MOVE and
     # RESUME must still be answered IN_FAULT, not NOT_IN_THIS_STATE.
     before = d.to(state)
@@ -458,7 +465,8 @@ def test_no_request_is_no_refusal(d, state):
 def test_move_with_an_invalid_target_is_refused(d, target):
     d.to("READY")
     out = d.step("move", target)
-    assert cm.REFUSALS[out.refusal] == "TARGET_INVALID"
+    # outside the software end limits [end_margin, stroke - end_margin] = [0.02, 0.68] m
+    assert cm.REFUSALS[out.refusal] == ("TARGET_INVALID" if not math.isfinite(target) else "TARGET_BEYOND_LIMIT")
     assert out.state == ST["READY"]
     d.assert_finite(out)
     assert not d.traj_moving()
@@ -466,7 +474,7 @@ def test_move_with_an_invalid_target_is_refused(d, target):
 
 
 @pytest.mark.parametrize("state", ALL_STATES)
-@pytest.mark.parametrize("code", [7, 100, 65535])
+@pytest.mark.parametrize("code", [9, 100, 65535])
 def test_unknown_request_code_is_refused(d, state, code):
     before = d.to(state)
     out = d.raw_step(code, TARGET)

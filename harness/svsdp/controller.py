@@ -34,6 +34,19 @@ TARGETS = {
     "supervisor.pressurize_period": ("s", "pressurize_period_s"),
     "supervisor.safe_valve_a_cmd": ("1", "safe_valve_a_cmd"),
     "supervisor.safe_valve_b_cmd": ("1", "safe_valve_b_cmd"),
+    "supervisor.drive_enable_timeout": ("s", "drive_enable_timeout_s"),
+    "supervisor.speed_deviation": ("rad/s", "speed_deviation_radps"),
+    "supervisor.speed_deviation_time": ("s", "speed_deviation_time_s"),
+    "supervisor.crosscheck_speed_min": ("rad/s", "crosscheck_speed_min_radps"),
+    "supervisor.crosscheck_displacement": ("m", "crosscheck_displacement_m"),
+    "supervisor.crosscheck_ratio_min": ("1", "crosscheck_ratio_min"),
+    "supervisor.crosscheck_ratio_max": ("1", "crosscheck_ratio_max"),
+    "supervisor.position_stuck_time": ("s", "position_stuck_time_s"),
+    "supervisor.pressure_stuck_time": ("s", "pressure_stuck_time_s"),
+    "limits.pressure_limit": ("Pa", "pressure_limit_Pa"),
+    "limits.pressure_limit_time_constant": ("s", "pressure_limit_time_constant_s"),
+    "limits.quick_stop_deceleration": ("m/s^2", "quick_stop_a_mps2"),
+    "limits.quick_stop_jerk": ("m/s^3", "quick_stop_j_mps3"),
 }
 ESTIMATES = {"estimates.friction_scale": "1", "estimates.mass_scale": "1"}
 
@@ -55,20 +68,52 @@ MODEL = {
 HOLD_CONCEPTS = ("none", "pocv", "pvlh")     # svsdp_hold_concept_t order
 HOLD_PHASES = ("OFF", "CLOSING", "HELD", "OPENING")
 
-STATES = ["DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT"]
-REQUESTS = {"none": 0, "enable": 1, "disable": 2, "move": 3, "hold": 4, "resume": 5, "reset_fault": 6}
-REFUSALS = ["NONE", "NOT_IN_THIS_STATE", "FAULT_PRESENT", "TARGET_INVALID", "UNKNOWN_REQUEST", "IN_FAULT"]
-FAULTS = ["SENSOR_INVALID", "POSITION_RANGE", "PRESSURE_RANGE", "SPEED_RANGE", "POSITION_RATE",
-          "PRESSURE_RATE", "FOLLOWING_ERROR", "PRESSURIZE_TIMEOUT", "EXTERNAL", "CONTROL_INVALID"]
+
+# the library's own name tables (svsdp/supervisor.h)
+_ffi, _lib = libmod.load("double")
+
+
+def _names(count: int, name_of) -> list[str]:
+    return [_ffi.string(name_of(i)).decode() for i in range(count)]
+
+
+STATES = _names(_lib.SVSDP_STATE_COUNT, _lib.svsdp_state_name)
+REQUESTS = {name: i for i, name in enumerate(_names(_lib.SVSDP_REQUEST_COUNT, _lib.svsdp_request_name))}
+REFUSALS = _names(_lib.SVSDP_REFUSAL_COUNT, _lib.svsdp_refusal_name)
+FAULTS = _names(_lib.SVSDP_FAULT_COUNT, _lib.svsdp_fault_name)
+STOP0_ONLY = _lib.SVSDP_FAULTS_STOP0_ONLY
+DRIVE_ENABLED = _lib.SVSDP_DRIVE_ENABLED
+# controller.yaml fault_reaction.<fault> -> stop category 0, 1 or 2
+FAULT_REACTIONS = {f"fault_reaction.{name.lower()}": name for name in FAULTS}
 
 
 def fault_names(bits: int) -> list[str]:
     return [name for i, name in enumerate(FAULTS) if bits & (1 << i)]
 
 
+def reaction_masks(values: dict, file="controller.yaml") -> tuple[int, int]:
+    """(stop1_faults, stop2_faults) from the fault_reaction values; a
+    category other than 0, 1, 2, or other than 0 for a fault that leaves
+    nothing to decelerate with, is a ConfigError."""
+    stop1 = stop2 = 0
+    for key, name in FAULT_REACTIONS.items():
+        category, bit = values[key], 1 << FAULTS.index(name)
+        if category not in (0, 1, 2):
+            raise config.ConfigError(file, key, f"value {category!r}: expected a stop category 0, 1 or 2")
+        if category and bit & STOP0_ONLY:
+            raise config.ConfigError(file, key, f"value {category:g}: expected 0 (STOP 0): without a valid "
+                                     "measurement or drive there is nothing to decelerate with")
+        stop1 |= bit if category == 1 else 0
+        stop2 |= bit if category == 2 else 0
+    return stop1, stop2
+
+
 def load_config(path: str | pathlib.Path, overrides: dict | None = None) -> dict[str, float]:
     """configs/controller.yaml, every key and unit checked."""
-    return config.load_checked(path, {key: unit for key, (unit, _field) in TARGETS.items()} | ESTIMATES, overrides)
+    expected = {key: unit for key, (unit, _field) in TARGETS.items()} | ESTIMATES
+    values = config.load_checked(path, expected | {key: "1" for key in FAULT_REACTIONS}, overrides)
+    reaction_masks(values, path)
+    return values
 
 
 class Controller:
@@ -90,6 +135,7 @@ class Controller:
         targets = ffi.new("svsdp_design_targets_t *")
         for key, (_unit, field) in TARGETS.items():
             setattr(targets, field, controller_values[key])
+        targets.stop1_faults, targets.stop2_faults = reaction_masks(controller_values)
         self.model, self.targets = model, targets
         self.params = ffi.new("svsdp_controller_params_t *")
         self.report_c = ffi.new("svsdp_design_report_t *")
@@ -106,16 +152,21 @@ class Controller:
         return {name: getattr(r, name) for name in dir(r)}
 
     def reset(self, x0_m: float) -> None:
+        self.outputs.drive_enable = 0
         rc = self.lib.svsdp_controller_init(self.params, self.state, x0_m)
         if rc != self.lib.SVSDP_OK:
             raise ValueError(f"svsdp_controller_init failed (code {rc})")
 
     def step(self, x_m, pA_Pa, pB_Pa, wm_radps, dt_s, request: str = "none", target_m: float = math.nan,
-             external_faults: int = 0):
+             external_faults: int = 0, stale: int = 0, drive_status: int | None = None):
+        """One cycle. drive_status None: a drive whose power stage follows
+        its enable command at once and never faults (the simulated one)."""
         i = self.inputs
         i.x_m, i.pA_Pa, i.pB_Pa, i.wm_radps, i.dt_s = x_m, pA_Pa, pB_Pa, wm_radps, dt_s
         i.request = REQUESTS[request]
         i.target_m = target_m
         i.external_faults = external_faults
+        i.stale = stale
+        i.drive_status = (DRIVE_ENABLED if self.outputs.drive_enable else 0) if drive_status is None else drive_status
         self.lib.svsdp_controller_step(self.params, self.state, i, self.outputs)
         return self.outputs

@@ -246,10 +246,12 @@ class RuntimeClient:
                      id: Optional[int] = None, match_timeout_s: float = 5.0) -> int:
         """Send a command; its id (from a counter from 1 unless given).
         target_m is for MOVE_TO; NaN or out-of-range values are sent as they
-        are (the runtime rejects them). Waits (up to match_timeout_s) until a
+        are (the runtime rejects them), and so is an int kind outside
+        CommandKind (the runtime counts it as UNKNOWN_COMMAND). Waits (up
+        to match_timeout_s) until a
         reader of svsdp/command is matched, so that it is not sent to no one;
         TimeoutError when none appears."""
-        k = command_kind(kind)
+        k = int(kind) if isinstance(kind, int) else command_kind(kind).value
         if id is None:
             id = self._next_id
         self._next_id = (int(id) + 1) & 0xFFFFFFFF

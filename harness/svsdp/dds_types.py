@@ -25,6 +25,8 @@ class CommandKind(IdlEnum, typename="svsdp::CommandKind"):
     COMMAND_RESUME = 4
     COMMAND_RESET_FAULT = 5
     COMMAND_MOVE_TO = 6
+    COMMAND_STOP = 7
+    COMMAND_QUICK_STOP = 8
 
 
 @final
@@ -78,13 +80,21 @@ class Status(IdlStruct, typename="svsdp::Status"):
     commands_rejected: types.uint64
     last_command_id: types.uint32
     last_rejection: types.bounded_str[128]
+    command_rejections: types.bounded_str[256]
+    setpoints_accepted: types.uint64
+    setpoints_rejected: types.uint64
+    last_setpoint_rejection: types.bounded_str[128]
+    stale_inputs: types.bounded_str[32]
+    drive_status: types.uint32
+    fault_cycle: types.uint64
+    fault_time_s: types.float64
 
 
 @final
 @dataclass
 class Command(IdlStruct, typename="svsdp::Command"):
     id: types.uint32
-    kind: CommandKind
+    kind: types.int32          # a CommandKind value (a plain long on the wire: any value reaches the runtime)
     target_m: types.float64
 
 

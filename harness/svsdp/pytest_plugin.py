@@ -197,14 +197,14 @@ def svsdp_runtime(svsdp_config: SvsdpConfig, tmp_path: pathlib.Path):
     with .client (svsdp.dds_client.RuntimeClient), .process, .stop(),
     .summary() (after stop); also a context manager.
 
-    io: "sim" or "slcan" (a pty pair, the python-can drive and sensors on the
-    other end). The runtime runs with --svsdp-runtime-config, the configured
-    plant and controller (plant and controller --svsdp-set overrides applied),
-    DDS on a domain of this test's own with configs/cyclonedds.xml, until
-    stopped (duration_s=0.0) and without the built-in program
-    (autostart=False). Other options: see svsdp.testing.start_runtime (edits,
-    set, initial, args, ready, timeout_s). Whatever is still running at the
-    end of the test is killed."""
+    io: "sim" or "slcan" (the deterministic rig on the other end of a pty:
+    .rig, svsdp.rig.Rig, with the plant and fault injection). The runtime
+    runs with --svsdp-runtime-config, the configured plant and controller
+    (plant and controller --svsdp-set overrides applied), DDS on a domain of
+    this test's own, until stopped (duration_s=0.0) and without the built-in
+    program (autostart=False). Other options: see svsdp.testing.start_runtime
+    (edits, set, initial, args, ready, timeout_s, silent). Whatever is still
+    running at the end of the test is killed."""
     from .testing import start_runtime
 
     handles = []

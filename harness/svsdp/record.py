@@ -191,7 +191,8 @@ def runtime_config_path(path: Optional[str | os.PathLike] = None) -> pathlib.Pat
 
 
 def runtime_defaults(path: Optional[str | os.PathLike] = None) -> dict:
-    """domain_id, dds_config (absolute or None), can_bitrate, stop_ramp_s,
+    """domain_id, dds_config (the clients' configuration file), can_bitrate,
+    stop_ramp_s (cycle.stop_time: how long the stop at exit may take),
     period_s, telemetry_decimation of a runtime.yaml (what the runtime uses)."""
     import yaml
 
@@ -208,13 +209,10 @@ def runtime_defaults(path: Optional[str | os.PathLike] = None) -> dict:
             return default
         return node["value"] if isinstance(node, dict) and "value" in node else node
 
-    dds_config = value("dds", "config", "")
-    if dds_config:
-        p = pathlib.Path(dds_config)
-        dds_config = str(p if p.is_absolute() else (cfg_path.parent / p).resolve())
+    dds_config = str(paths.dds_client_config(doc.get("dds") or {}, cfg_path))
     return {"source": str(cfg_path), "domain_id": int(value("dds", "domain_id", 0)),
-            "dds_config": dds_config or None, "can_bitrate": int(value("io", "can_bitrate", 1_000_000)),
-            "stop_ramp_s": float(value("cycle", "stop_ramp", 0.2)),
+            "dds_config": dds_config, "can_bitrate": int(value("io", "can_bitrate", 1_000_000)),
+            "stop_ramp_s": float(value("cycle", "stop_time", 0.5)),
             "period_s": float(value("cycle", "period", 1e-3)),
             "telemetry_decimation": int(value("dds", "telemetry_decimation", 1))}
 

@@ -44,12 +44,13 @@ from typing import Optional
 
 import numpy as np
 
+from .controller import STATES  # svsdp_state_t names, from the library
+
 TELEMETRY = "/svsdp/telemetry"
 STATUS = "/svsdp/status"
 PLANT = "/svsdp/plant"
 CONTROLLER = "/svsdp/controller"
 
-STATES = ["DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT"]   # svsdp_state_t
 ENABLED = (2, 3, 4)                                                           # READY, TRACKING, HOLD
 
 TELEMETRY_FIELDS = ("cycle", "t_s", "x_m", "x_ref_m", "xdot_ref_mps", "pA_Pa", "pB_Pa", "pH_Pa", "pH_ref_Pa",

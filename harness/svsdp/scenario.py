@@ -7,6 +7,7 @@ import pathlib
 import numpy as np
 
 from . import config
+from . import controller as controller_names
 
 # input name -> (unit, field of svsdp_plant_inputs_t)
 INPUTS = {
@@ -23,8 +24,8 @@ MODE_INPUTS = {"open-loop": {"speed_ref", "valve_a_cmd", "valve_b_cmd", "load_fo
                              "hold_valve_b_cmd"},
                "closed-loop": {"load_force"},
                "level-only": {"load_flow", "load_force"}}
-REQUESTS = ("enable", "disable", "move", "hold", "resume", "reset_fault")
-STATE_NAMES = ("DISABLED", "PRESSURIZING", "READY", "TRACKING", "HOLD", "FAULT")
+REQUESTS = tuple(name for name in controller_names.REQUESTS if name != "none")
+STATE_NAMES = tuple(controller_names.STATES)
 INITIAL = {"position": "m", "pressure_a": "Pa", "pressure_b": "Pa"}
 TOP_KEYS = {"scenario", "description", "mode", "duration", "log_period", "control_period", "initial", "inputs", "plant",
             "sequence"}

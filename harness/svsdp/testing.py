@@ -18,7 +18,6 @@ import pathlib
 import shutil
 import signal
 import subprocess
-import threading
 import time
 from typing import Any, Callable
 
@@ -26,11 +25,18 @@ import yaml
 
 from . import config, paths
 
+# the CPU of the runtime's cycle and the SLCAN rig in the end-to-end tests
+RIG_CPU = (os.cpu_count() or 1) - 1
+# The input timeout over SLCAN in tests (configs/runtime.yaml: 3 periods).
+# Even with the lock-step rig on the cycle's CPU, a pty hands every frame
+# through a kernel worker thread (normal priority): on a shared VM, idle or
+# under stress-ng --cpu 2, that delayed a frame past 3 ms about once per
+# 10 s (measured here), which the runtime rightly calls stale. The tests
+# check the reactions relative to the configured timeout.
+SLCAN_INPUT_TIMEOUT_PERIODS = 20
+
 # runtime.yaml keys that name files, resolved against the folder of that file
 FILE_KEYS = (("io", "dbc"), ("sim", "plant"), ("controller", "plant"), ("controller", "config"), ("dds", "config"))
-# a Python peer on a shared machine is slower than a drive: an input is stale
-# after this many periods without a frame (configs/runtime.yaml: 3)
-SLCAN_INPUT_TIMEOUT_PERIODS = 20
 
 
 def runtime_binary(path: str | os.PathLike | None = None) -> pathlib.Path:
@@ -136,60 +142,23 @@ def quantity_value(node: Any) -> Any:
     return node["value"] if isinstance(node, dict) and "value" in node else node
 
 
-class DriveAndSensors(threading.Thread):
-    """The rig on the far end of an SLCAN link: one plant period per
-    DriveCommand frame, then the sensor frames. `feedback = False` stops the
-    sensor frames (a broken sensor bus)."""
-
-    def __init__(self, bench, plant, period_s: float = 1e-3, load_force_N: float = 0.0):
-        super().__init__(daemon=True)
-        self.bench, self.plant = bench, plant
-        self.feedback = True
-        self.running = True
-        self.steps = 0
-        self.last_command = None
-        self.load_force_N = load_force_N
-        self.substeps = int(round(period_s / plant.dt_s))
-
-    def run(self):
-        bench, plant = self.bench, self.plant
-        seen = bench.counts["DriveCommand"]
-        while self.running:
-            bench.drain(timeout_s=0.002)
-            while bench.counts["DriveCommand"] > seen:
-                seen += 1
-                cmd = bench.command()
-                self.last_command = cmd
-                bench.advance(plant, cmd, self.load_force_N, self.substeps)
-                self.steps += 1
-            if self.feedback:
-                s = bench.state_of(plant)
-                bench.send_feedback(s["x_m"], s["pA_Pa"], s["pB_Pa"], s["wm_radps"], s["torque_Nm"], 0)
-
-    def stop(self, timeout_s: float = 5.0) -> None:
-        self.running = False
-        if self.is_alive():
-            self.join(timeout=timeout_s)
-
-
 class RuntimeHandle:
     """A started svsdp-runtime: .process (Popen; stdout/stderr go to files in
     the test's folder), .client (svsdp.dds_client.RuntimeClient on the
     runtime's domain), .config_path, .summary_path, .domain_id, .io; for
-    SLCAN also .peer (DriveAndSensors) and .plant (the rig's plant).
+    SLCAN also .rig (svsdp.rig.Rig: the plant on the far end of the bus,
+    report() gives its state, inject() its faults).
     stop() ends it as SIGINT/SIGTERM would; summary() is its --summary JSON;
     close() (also on leaving a `with`) ends everything it started."""
 
     def __init__(self, process: subprocess.Popen, client, *, config_path: pathlib.Path,
                  summary_path: pathlib.Path, stdout_path: pathlib.Path, stderr_path: pathlib.Path,
-                 domain_id: int, io: str, peer: DriveAndSensors | None = None, bench=None, pty_pair=None,
-                 files=()):
+                 domain_id: int, io: str, rig=None, files=()):
         self.process, self.client = process, client
         self.config_path, self.summary_path = config_path, summary_path
         self.stdout_path, self.stderr_path = stdout_path, stderr_path
         self.domain_id, self.io = domain_id, io
-        self.peer, self.bench, self._pty_pair = peer, bench, pty_pair
-        self.plant = peer.plant if peer is not None else None
+        self.rig = rig
         self._files = list(files)
         self.returncode: int | None = None
         self._closed = False
@@ -246,16 +215,12 @@ class RuntimeHandle:
         try:
             self.client.close()
         finally:
-            if self.peer is not None:
-                self.peer.stop()
             if self.process.poll() is None:
                 self.process.kill()
             self.process.wait()
             self.returncode = self.process.returncode
-            if self.bench is not None:
-                self.bench.close()
-            if self._pty_pair is not None:
-                self._pty_pair.close()
+            if self.rig is not None:
+                self.rig.close()
             for f in self._files:
                 f.close()
 
@@ -271,24 +236,27 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
                   overrides: dict | None = None, duration_s: float | None = 0.0, autostart: bool | None = False,
                   edits: dict | None = None, initial: tuple[float, float, float] | None = None,
                   args=(), domain_id: int | None = None, dds_config: str | os.PathLike | None = None,
-                  ready: Callable | None = None, timeout_s: float = 20.0) -> RuntimeHandle:
+                  ready: Callable | None = None, timeout_s: float = 20.0, silent: bool = False) -> RuntimeHandle:
     """Start svsdp-runtime with a configuration written into `directory`
     (write_runtime_config) and a DDS client on its own domain, and wait until
     its status says it runs (`ready`, a predicate on Status; default running,
     and for SLCAN also > 100 frames received).
 
-    io: "sim" (the runtime simulates the plant) or "slcan": a pty pair, the
-    runtime on one end (--io slcan:PTY), on the other a python-can bench
-    playing drive and sensors with the configured plant (DriveAndSensors)
-    from `initial` (x_m, pA_Pa, pB_Pa; default the config's sim.initial) and
-    with io.input_timeout_periods = SLCAN_INPUT_TIMEOUT_PERIODS unless
-    `edits` set it. Anything else is passed as --io as it is."""
+    io: "sim" (the runtime simulates the plant) or "slcan": the deterministic
+    rig (svsdp.rig.Rig) plays drive, valves and sensors with the configured
+    plant from `initial` (x_m, pA_Pa, pB_Pa; default the config's
+    sim.initial), lock-stepped with the runtime's frames, on a pty the
+    runtime opens (--io slcan:PTY), with io.input_timeout_periods =
+    SLCAN_INPUT_TIMEOUT_PERIODS unless `edits` set it; silent: the rig sends no feedback until rt.rig.inject("talk")
+    (a bus where nothing answers). Anything else is passed as --io as it is."""
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     binary = runtime_binary(binary)
     domain_id = next_domain_id() if domain_id is None else int(domain_id)
     edits = dict(edits or {})
     slcan = io == "slcan"
+    if slcan and not any(k in (("realtime", "cpu"), "realtime.cpu") for k in edits):
+        edits["realtime.cpu"] = RIG_CPU  # the rig shares the cycle's CPU (svsdp.rig.Rig)
     if slcan and not any(k in (("io", "input_timeout_periods"), "io.input_timeout_periods") for k in edits):
         edits["io.input_timeout_periods"] = SLCAN_INPUT_TIMEOUT_PERIODS
     cfg = write_runtime_config(directory, base=base_config, plant_yaml=plant_yaml, controller_yaml=controller_yaml,
@@ -297,56 +265,40 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
     doc = yaml.safe_load(cfg.read_text())
     summary_path = directory / "summary.json"
     stdout_path, stderr_path = directory / "runtime.stdout", directory / "runtime.stderr"
-    peer = bench = pair = None
+    rig = None
     io_arg = io
     started: list = []
     try:
         if slcan:
-            from .can_bench import CanBench, open_pty_pair
-            from .plant import Plant, load_params
+            from .rig import Rig
 
-            pair = open_pty_pair()
-            started.append(pair)
-            runtime_end, harness_end = pair
-            plant = Plant(load_params(doc["sim"]["plant"]))
-            init = doc["sim"]["initial"]
-            x0, pa0, pb0 = initial or (float(quantity_value(init["position"])),
-                                       float(quantity_value(init["pressure_a"])),
-                                       float(quantity_value(init["pressure_b"])))
-            plant.reset(x0, pa0, pb0)
-            bench = CanBench(harness_end)
-            started.append(bench)
-            peer = DriveAndSensors(bench, plant, float(quantity_value(doc["cycle"]["period"])),
-                                   float(quantity_value(doc["sim"]["load_force"])))
-            peer.start()
-            io_arg = f"slcan:{runtime_end}"
+            cpu = int(quantity_value(doc["realtime"]["cpu"]))
+            rig = Rig(cfg, initial=initial, silent=silent, cpu=cpu if cpu >= 0 else None)
+            started.append(rig)
+            io_arg = f"slcan:{rig.pty}"
         out, err = open(stdout_path, "w"), open(stderr_path, "w")
         started += [out, err]
         proc = subprocess.Popen([str(binary), "--config", str(cfg), "--io", io_arg, "--summary", str(summary_path),
                                  *map(str, args)], stdout=out, stderr=err, text=True)
     except BaseException:
-        if peer is not None:
-            peer.stop()
         for thing in reversed(started):
             thing.close()
         raise
     from .dds_client import RuntimeClient
 
     try:
-        client = RuntimeClient(domain_id, dds_config or quantity_value(doc["dds"]["config"]) or None)
+        client = RuntimeClient(domain_id, dds_config or paths.dds_client_config(doc["dds"], cfg))
     except BaseException:
         proc.kill()
         proc.wait()
-        if peer is not None:
-            peer.stop()
         for thing in reversed(started):
             thing.close()
         raise
     handle = RuntimeHandle(proc, client, config_path=cfg, summary_path=summary_path, stdout_path=stdout_path,
-                           stderr_path=stderr_path, domain_id=domain_id, io="slcan" if slcan else io, peer=peer,
-                           bench=bench, pty_pair=pair, files=[out, err])
+                           stderr_path=stderr_path, domain_id=domain_id, io="slcan" if slcan else io, rig=rig,
+                           files=[out, err])
     if ready is None:
-        ready = (lambda s: s.running and s.rx_frames > 100) if slcan else (lambda s: s.running)
+        ready = (lambda s: s.running and s.rx_frames > 100) if slcan and not silent else (lambda s: s.running)
     deadline = time.monotonic() + timeout_s
     try:
         while True:

@@ -5,10 +5,6 @@
 
 #include "svsdp/limit.h"
 
-static int enabled(int st) {
-    return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
-           st == SVSDP_STATE_HOLD;
-}
 
 /* The trajectory and its reference at rest at x. */
 static void rest_at(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, svsdp_real x) {
@@ -47,6 +43,13 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
         !svsdp_finite(p->hold_valve_settle_s) || !(p->hold_valve_settle_s > SVSDP_R(0.0))) {
         return SVSDP_E_PARAM;
     }
+    const svsdp_real positive[] = {p->speed_limit_radps, p->pressure_limit_Pa, p->pressure_limit_time_constant_s,
+                                   p->quick_stop_a_mps2, p->quick_stop_j_mps3};
+    for (size_t i = 0; i < sizeof positive / sizeof positive[0]; ++i) {
+        if (!svsdp_finite(positive[i]) || !(positive[i] > SVSDP_R(0.0))) {
+            return SVSDP_E_PARAM;
+        }
+    }
     s->hold_phase = SVSDP_HOLD_PHASE_OFF;
     s->hold_timer_s = SVSDP_R(0.0);
     svsdp_scm_init(&s->scm);
@@ -54,6 +57,10 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     s->resume_target_m = x0;
     s->dither_phase_s = SVSDP_R(0.0);
     s->last_x_ref_m = x0;
+    s->last_wm_ref_radps = SVSDP_R(0.0);
+    s->last_q_av_ref_m3ps = SVSDP_R(0.0);
+    s->pressure_limited = 0;
+    s->stop_planned = -1;
     return SVSDP_OK;
 }
 
@@ -72,19 +79,19 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
         return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* the stop of the HOLD is still running */
     }
     const svsdp_refusal_t refusal =
-        svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, in->target_m, present);
+        svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, in->target_m, in->stale, present);
     if (refusal != SVSDP_REFUSAL_NONE) {
         return refusal;
     }
     switch (in->request) {
-    case SVSDP_REQUEST_ENABLE: {
-        /* start from where the piston is: no jump in the reference */
-        const svsdp_real x = svsdp_fmin(svsdp_fmax(in->x_m, p->trajectory.x_min_m), p->trajectory.x_max_m);
-        rest_at(p, s, x);
-        s->hold_x_m = x;
+    case SVSDP_REQUEST_ENABLE:
+        /* start from where the piston is, also outside the end limits: no
+         * jump in the reference, no motion nobody asked for */
+        rest_at(p, s, in->x_m);
+        s->hold_x_m = in->x_m;
         s->dither_phase_s = SVSDP_R(0.0);
+        s->stop_planned = -1;
         break;
-    }
     case SVSDP_REQUEST_MOVE:
         s->resume_target_m = in->target_m;
         (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, in->target_m);
@@ -105,6 +112,39 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
         break;
     }
     return SVSDP_REFUSAL_NONE;
+}
+
+/* A controlled stop (STOPPING) decelerates along the trajectory's fastest
+ * stop, planned again when its category becomes stronger: STOP 1 with the
+ * quick-stop limits. */
+static void plan_stop(const svsdp_controller_params_t *p, svsdp_controller_state_t *s) {
+    const svsdp_supervisor_state_t *su = &s->supervisor;
+    if (su->state != SVSDP_STATE_STOPPING) {
+        s->stop_planned = -1;
+        return;
+    }
+    if (s->stop_planned >= 0 && s->stop_planned <= su->stop_category) {
+        return;
+    }
+    svsdp_trajectory_params_t limits = p->trajectory;
+    if (su->stop_category == SVSDP_STOP_1) {
+        limits.a_max_mps2 = p->quick_stop_a_mps2;
+        limits.j_max_mps3 = p->quick_stop_j_mps3;
+    }
+    (void)svsdp_trajectory_stop(&limits, &s->trajectory);
+    s->stop_planned = su->stop_category;
+}
+
+/* The bounds of the load flow that keep a blocked piston's chamber
+ * pressures at or below the limit (docs/control.md "Pressure limit"). With
+ * the level pressure held, a load flow QL into a blocked piston raises pA at
+ * QL H / (C_L (alpha + H)) and pB at -QL / (C_L (alpha + H)); the bounds
+ * make each approach the limit as a first-order lag. */
+static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real cap_m3pPa,
+                            svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *ql_lo, svsdp_real *ql_hi) {
+    const svsdp_real k = cap_m3pPa * (g->alpha + g->h) / p->pressure_limit_time_constant_s;
+    *ql_hi = k / g->h * (p->pressure_limit_Pa - pA_Pa);
+    *ql_lo = -k * (p->pressure_limit_Pa - pB_Pa);
 }
 
 void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
@@ -158,6 +198,7 @@ static svsdp_real hold_valve_cmd(const svsdp_controller_params_t *p, const svsdp
 }
 
 static void safe_outputs(const svsdp_controller_params_t *p, svsdp_controller_outputs_t *out) {
+    out->drive_enable = 0;
     out->wm_ref_radps = SVSDP_R(0.0);
     out->valve_a_cmd = p->safe_valve_a_cmd;
     out->valve_b_cmd = p->safe_valve_b_cmd;
@@ -171,13 +212,23 @@ static void safe_outputs(const svsdp_controller_params_t *p, svsdp_controller_ou
 void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
                            const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out) {
     out->flags = 0u;
+    const svsdp_decoupler_params_t *dec = &p->decoupler;
     svsdp_supervisor_inputs_t sup;
     sup.x_m = in->x_m;
     sup.pA_Pa = in->pA_Pa;
     sup.pB_Pa = in->pB_Pa;
     sup.wm_radps = in->wm_radps;
+    sup.stale = in->stale;
+    sup.drive_status = in->drive_status;
+    sup.wm_ref_radps = s->last_wm_ref_radps;
+    /* the piston speed the pumps imply: P1 (and P2 when w >= 0) into A, less valve A */
+    const svsdp_real k_a = dec->p1_displacement_m3prad + (in->wm_radps >= SVSDP_R(0.0) ? dec->p2_displacement_m3prad
+                                                                                      : SVSDP_R(0.0));
+    sup.pump_velocity_mps = (k_a * in->wm_radps - s->last_q_av_ref_m3ps) / dec->area_a_m2;
     sup.following_error_m = s->last_x_ref_m - in->x_m;
+    sup.following_suspended = s->pressure_limited != 0;
     sup.move_finished = 0;
+    sup.stopped = 0;
     sup.external_faults = in->external_faults;
     sup.control_faults = 0u;
     sup.dt_s = in->dt_s;
@@ -186,17 +237,22 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     }
     unsigned present = svsdp_supervisor_check(&p->supervisor, &s->supervisor, &sup);
     out->refusal = (int)handle_request(p, s, in, present);
+    plan_stop(p, s);
 
     const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
                             in->dt_s > SVSDP_R(0.0);
+    /* a STOP 1 or STOP 2 reaction decelerates under control: only the
+     * others stop the control at once */
+    const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
     svsdp_w2_t g;
-    svsdp_decoupler_w2(&p->decoupler, measured_ok ? in->x_m : s->hold_x_m, measured_ok ? in->pA_Pa : SVSDP_R(0.0),
+    svsdp_decoupler_w2(dec, measured_ok ? in->x_m : s->hold_x_m, measured_ok ? in->pA_Pa : SVSDP_R(0.0),
                        measured_ok ? in->pB_Pa : SVSDP_R(0.0), &g);
     out->pL_Pa = g.pL_Pa;
     out->pH_Pa = g.pH_Pa;
     out->h = g.h;
+    int limited = 0;
 
-    if (enabled(s->supervisor.state) && measured_ok && present == 0u) {
+    if (svsdp_supervisor_drive_enabled(&s->supervisor) && measured_ok && stop0_present == 0u) {
         /* the reference at the measurement time; the trajectory then
          * advances to the next cycle's time */
         const svsdp_trajectory_outputs_t tout = s->reference;
@@ -205,6 +261,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         advance_hold(p, s, !tout.moving && !s->trajectory.moving, in->dt_s);
         /* after advance_hold: the end of OPENING starts the resumed move */
         sup.move_finished = !tout.moving && !s->trajectory.moving && s->hold_phase == SVSDP_HOLD_PHASE_OFF;
+        sup.stopped = !tout.moving && !s->trajectory.moving;
         svsdp_real x_ref = tout.x_m;
         if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
             s->dither_phase_s += in->dt_s;
@@ -229,7 +286,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             out->pH_ref_Pa = SVSDP_R(0.0); /* no level control while held */
             out->kad_m3psPa = SVSDP_R(0.0);
         } else {
-            /* motion: QL */
+            /* motion: QL, within the pressure limit's bounds */
             svsdp_motion_inputs_t min;
             min.x_ref_m = x_ref;
             min.v_ref_mps = tout.v_mps;
@@ -237,38 +294,52 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             min.j_ref_mps3 = tout.j_mps3;
             min.x_m = in->x_m;
             min.dt_s = in->dt_s;
+            min.pi_hold = s->pressure_limited;
             svsdp_motion_outputs_t mout;
-            svsdp_motion_step(&p->motion, &p->decoupler, &s->motion, &g, &min, &mout);
+            svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
             out->kad_m3psPa = mout.kad_m3psPa;
+            svsdp_real ql_lo, ql_hi;
+            pressure_bounds(p, &g, mout.capacitance_m3pPa, in->pA_Pa, in->pB_Pa, &ql_lo, &ql_hi);
+            svsdp_real ql = mout.ql_m3ps;
+            if (ql > ql_hi) {
+                ql = ql_hi;
+                limited = 1;
+            }
+            if (ql < ql_lo) {
+                ql = ql_lo; /* both over the limit: B's bound wins (lower pressures on either side) */
+                limited = -1;
+            }
 
             /* level: QH within the feasibility bound and the valve capacity */
             svsdp_real qh_min, qh_max;
-            svsdp_controller_qh_bounds(p, &s->scm, &g, mout.ql_m3ps, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
+            svsdp_controller_qh_bounds(p, &s->scm, &g, ql, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
             svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s};
             svsdp_level_outputs_t lout;
             svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
 
-            /* W1 and the valve inversion */
+            /* W1, the speed limit and the valve inversion */
             svsdp_w1_t w1;
-            svsdp_decoupler_w1(&p->decoupler, &s->scm, &g, mout.ql_m3ps, lout.qh_m3ps, &w1);
+            svsdp_decoupler_w1(dec, &s->scm, &g, ql, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
             out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
             out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
-            out->wm_ref_radps = w1.wm_radps;
-            out->ql_m3ps = mout.ql_m3ps;
+            out->wm_ref_radps = svsdp_saturate(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
+                                               SVSDP_R(0.0), &vflags);
+            out->ql_m3ps = ql;
             out->qh_m3ps = lout.qh_m3ps;
             out->qh_max_m3ps = qh_max;
             out->pH_ref_Pa = lout.pH_ref_Pa;
             out->q_av_ref_m3ps = w1.q_av_m3ps;
             out->q_bv_ref_m3ps = w1.q_bv_m3ps;
-            out->flags |= mout.flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID);
-            if (!svsdp_finite(out->wm_ref_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
+            out->flags |= mout.flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID) |
+                          (limited != 0 ? (unsigned)SVSDP_FLAG_PRESSURE_LIMITED : 0u);
+            if (!svsdp_finite(w1.wm_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
                 ((mout.flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
                 present |= SVSDP_FAULT_CONTROL_INVALID;
             }
         }
     } else {
-        if (enabled(s->supervisor.state) && present == 0u) {
+        if (svsdp_supervisor_drive_enabled(&s->supervisor) && stop0_present == 0u) {
             present |= SVSDP_FAULT_CONTROL_INVALID; /* enabled but no valid dt: cannot control */
         }
         safe_outputs(p, out);
@@ -278,25 +349,30 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         out->kad_m3psPa = SVSDP_R(0.0);
         out->pL_load_Pa = s->motion.pL_load_Pa;
     }
+    s->pressure_limited = limited;
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
     svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    plan_stop(p, s); /* a fault reaction's stop starts with the next cycle */
     if (was_pressurizing && s->supervisor.state == SVSDP_STATE_READY) {
         /* hold where the pressurizing motion left the piston: no step in the error */
         rest_at(p, s, in->x_m);
         out->x_ref_m = in->x_m;
     }
     if (s->supervisor.state != SVSDP_STATE_HOLD && s->hold_phase != SVSDP_HOLD_PHASE_OPENING) {
-        s->hold_phase = SVSDP_HOLD_PHASE_OFF; /* a fault or disable ends any hold */
+        s->hold_phase = SVSDP_HOLD_PHASE_OFF; /* a fault, stop or disable ends any hold */
     }
     out->hold_phase = s->hold_phase;
-    if (!enabled(s->supervisor.state)) {
+    out->drive_enable = svsdp_supervisor_drive_enabled(&s->supervisor);
+    if (!out->drive_enable) {
         safe_outputs(p, out);
         if (!svsdp_finite(out->x_ref_m)) {
             out->x_ref_m = s->hold_x_m;
         }
     }
     s->last_x_ref_m = out->x_ref_m;
+    s->last_wm_ref_radps = out->wm_ref_radps;
+    s->last_q_av_ref_m3ps = out->q_av_ref_m3ps;
     out->state = (int)s->supervisor.state;
     out->faults = s->supervisor.faults;
 }

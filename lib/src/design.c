@@ -152,6 +152,18 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     su->pressurize_timeout_s = t->pressurize_timeout_s;
     su->target_min_m = tr->x_min_m;
     su->target_max_m = tr->x_max_m;
+    su->drive_enable_timeout_s = t->drive_enable_timeout_s;
+    su->drive_lag_s = mo->drive_lag_s;
+    su->speed_deviation_radps = t->speed_deviation_radps;
+    su->speed_deviation_time_s = t->speed_deviation_time_s;
+    su->crosscheck_speed_min_radps = t->crosscheck_speed_min_radps;
+    su->crosscheck_displacement_m = t->crosscheck_displacement_m;
+    su->crosscheck_ratio_min = t->crosscheck_ratio_min;
+    su->crosscheck_ratio_max = t->crosscheck_ratio_max;
+    su->position_stuck_time_s = t->position_stuck_time_s;
+    su->pressure_stuck_time_s = t->pressure_stuck_time_s;
+    su->stop1_faults = t->stop1_faults;
+    su->stop2_faults = t->stop2_faults;
 
     p->valve_capacity_margin = t->valve_capacity_margin;
     p->safe_valve_a_cmd = t->safe_valve_a_cmd;
@@ -161,6 +173,11 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     p->load_hold_concept = m->load_hold_concept;
     /* five time constants: the PVLH valves are within 1 % of their end */
     p->hold_valve_settle_s = SVSDP_R(5.0) * m->hold_valve_time_constant_s;
+    p->speed_limit_radps = m->drive_speed_limit_radps;
+    p->pressure_limit_Pa = t->pressure_limit_Pa;
+    p->pressure_limit_time_constant_s = t->pressure_limit_time_constant_s;
+    p->quick_stop_a_mps2 = t->quick_stop_a_mps2;
+    p->quick_stop_j_mps3 = t->quick_stop_j_mps3;
 
     if (report != NULL) {
         report->bulk_modulus_Pa = beta;

@@ -66,8 +66,8 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     svsdp_pi_inputs_t pin;
     pin.error = in->x_ref_m - in->x_m;
     pin.dt_s = in->dt_s;
-    pin.lo = p->position_pi.out_min;
-    pin.hi = p->position_pi.out_max;
+    pin.lo = in->pi_hold < 0 ? state->pi.out : p->position_pi.out_min;
+    pin.hi = in->pi_hold > 0 ? state->pi.out : p->position_pi.out_max;
     pin.track = 0;
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;

@@ -94,7 +94,7 @@ static const cyaml_strval_t bool_strings[] = {{"false", 0}, {"true", 1}};
 typedef struct {
     quantity_t *period;
     int overrun_policy;
-    quantity_t *overrun_fault_count, *duration, *stop_ramp, *progress_period;
+    quantity_t *overrun_fault_count, *duration, *stop_time, *progress_period;
 } cycle_doc_t;
 
 static const cyaml_strval_t overrun_policy_strings[] = {{"skip", RT_OVERRUN_SKIP}, {"fault", RT_OVERRUN_FAULT}};
@@ -104,7 +104,7 @@ static const cyaml_schema_field_t cycle_fields[] = {
     CHOICE(cycle_doc_t, overrun_policy, overrun_policy_strings),
     QUANTITY(cycle_doc_t, overrun_fault_count),
     QUANTITY(cycle_doc_t, duration),
-    QUANTITY(cycle_doc_t, stop_ramp),
+    QUANTITY(cycle_doc_t, stop_time),
     QUANTITY(cycle_doc_t, progress_period),
     CYAML_FIELD_END};
 
@@ -124,13 +124,14 @@ static const cyaml_schema_field_t realtime_fields[] = {
 
 typedef struct {
     char *default_io; /* key "default" (a C keyword) */
-    quantity_t *input_timeout_periods, *can_bitrate;
+    quantity_t *input_timeout_periods, *enable_wait, *can_bitrate;
     char *dbc;
 } io_doc_t;
 
 static const cyaml_schema_field_t io_fields[] = {
     CYAML_FIELD_STRING_PTR("default", CYAML_FLAG_DEFAULT, io_doc_t, default_io, 0, CYAML_UNLIMITED),
     QUANTITY(io_doc_t, input_timeout_periods),
+    QUANTITY(io_doc_t, enable_wait),
     QUANTITY(io_doc_t, can_bitrate),
     TEXT(io_doc_t, dbc),
     CYAML_FIELD_END};
@@ -168,14 +169,19 @@ static const cyaml_schema_field_t controller_files_fields[] = {
 
 typedef struct {
     int enabled;
-    quantity_t *domain_id, *telemetry_decimation;
+    int scope;
+    quantity_t *domain_id, *telemetry_decimation, *command_rate_limit;
     char *config;
 } dds_doc_t;
 
+static const cyaml_strval_t dds_scope_strings[] = {{"loopback", RT_DDS_LOOPBACK}, {"network", RT_DDS_NETWORK}};
+
 static const cyaml_schema_field_t dds_fields[] = {
     BOOLEAN(dds_doc_t, enabled),
+    CHOICE(dds_doc_t, scope, dds_scope_strings),
     QUANTITY(dds_doc_t, domain_id),
     QUANTITY(dds_doc_t, telemetry_decimation),
+    QUANTITY(dds_doc_t, command_rate_limit),
     TEXT(dds_doc_t, config),
     CYAML_FIELD_END};
 
@@ -446,7 +452,9 @@ static const cyaml_schema_field_t controller_trajectory_fields[] = {
 
 typedef struct {
     quantity_t *following_error_max, *pressure_max, *pressure_rate_max, *position_rate_max, *pressurize_timeout,
-        *pressurize_dither, *pressurize_period, *safe_valve_a_cmd, *safe_valve_b_cmd;
+        *pressurize_dither, *pressurize_period, *safe_valve_a_cmd, *safe_valve_b_cmd, *drive_enable_timeout,
+        *speed_deviation, *speed_deviation_time, *crosscheck_speed_min, *crosscheck_displacement,
+        *crosscheck_ratio_min, *crosscheck_ratio_max, *position_stuck_time, *pressure_stuck_time;
 } controller_supervisor_doc_t;
 
 static const cyaml_schema_field_t controller_supervisor_fields[] = {
@@ -459,6 +467,53 @@ static const cyaml_schema_field_t controller_supervisor_fields[] = {
     QUANTITY(controller_supervisor_doc_t, pressurize_period),
     QUANTITY(controller_supervisor_doc_t, safe_valve_a_cmd),
     QUANTITY(controller_supervisor_doc_t, safe_valve_b_cmd),
+    QUANTITY(controller_supervisor_doc_t, drive_enable_timeout),
+    QUANTITY(controller_supervisor_doc_t, speed_deviation),
+    QUANTITY(controller_supervisor_doc_t, speed_deviation_time),
+    QUANTITY(controller_supervisor_doc_t, crosscheck_speed_min),
+    QUANTITY(controller_supervisor_doc_t, crosscheck_displacement),
+    QUANTITY(controller_supervisor_doc_t, crosscheck_ratio_min),
+    QUANTITY(controller_supervisor_doc_t, crosscheck_ratio_max),
+    QUANTITY(controller_supervisor_doc_t, position_stuck_time),
+    QUANTITY(controller_supervisor_doc_t, pressure_stuck_time),
+    CYAML_FIELD_END};
+
+typedef struct {
+    quantity_t *pressure_limit, *pressure_limit_time_constant, *quick_stop_deceleration, *quick_stop_jerk;
+} controller_limits_doc_t;
+
+static const cyaml_schema_field_t controller_limits_fields[] = {
+    QUANTITY(controller_limits_doc_t, pressure_limit),
+    QUANTITY(controller_limits_doc_t, pressure_limit_time_constant),
+    QUANTITY(controller_limits_doc_t, quick_stop_deceleration),
+    QUANTITY(controller_limits_doc_t, quick_stop_jerk),
+    CYAML_FIELD_END};
+
+/* fault_reaction: one stop category per fault, the fields in the order of
+ * the SVSDP_FAULT_* bits (svsdp_fault_name, lower case) */
+typedef struct {
+    quantity_t *sensor_invalid, *position_range, *pressure_range, *speed_range, *position_rate, *pressure_rate,
+        *following_error, *pressurize_timeout, *external, *control_invalid, *stale_input, *drive_fault,
+        *drive_not_ready, *position_frozen, *speed_deviation, *sensor_stuck;
+} controller_reaction_doc_t;
+
+static const cyaml_schema_field_t controller_reaction_fields[] = {
+    QUANTITY(controller_reaction_doc_t, sensor_invalid),
+    QUANTITY(controller_reaction_doc_t, position_range),
+    QUANTITY(controller_reaction_doc_t, pressure_range),
+    QUANTITY(controller_reaction_doc_t, speed_range),
+    QUANTITY(controller_reaction_doc_t, position_rate),
+    QUANTITY(controller_reaction_doc_t, pressure_rate),
+    QUANTITY(controller_reaction_doc_t, following_error),
+    QUANTITY(controller_reaction_doc_t, pressurize_timeout),
+    QUANTITY(controller_reaction_doc_t, external),
+    QUANTITY(controller_reaction_doc_t, control_invalid),
+    QUANTITY(controller_reaction_doc_t, stale_input),
+    QUANTITY(controller_reaction_doc_t, drive_fault),
+    QUANTITY(controller_reaction_doc_t, drive_not_ready),
+    QUANTITY(controller_reaction_doc_t, position_frozen),
+    QUANTITY(controller_reaction_doc_t, speed_deviation),
+    QUANTITY(controller_reaction_doc_t, sensor_stuck),
     CYAML_FIELD_END};
 
 typedef struct {
@@ -466,6 +521,8 @@ typedef struct {
     controller_design_doc_t *design;
     controller_trajectory_doc_t *trajectory;
     controller_supervisor_doc_t *supervisor;
+    controller_limits_doc_t *limits;
+    controller_reaction_doc_t *fault_reaction;
 } controller_doc_t;
 
 static const cyaml_schema_field_t controller_fields[] = {
@@ -473,6 +530,8 @@ static const cyaml_schema_field_t controller_fields[] = {
     SECTION(controller_doc_t, design, controller_design_fields),
     SECTION(controller_doc_t, trajectory, controller_trajectory_fields),
     SECTION(controller_doc_t, supervisor, controller_supervisor_fields),
+    SECTION(controller_doc_t, limits, controller_limits_fields),
+    SECTION(controller_doc_t, fault_reaction, controller_reaction_fields),
     CYAML_FIELD_END};
 
 static const cyaml_schema_value_t controller_schema = {
@@ -512,6 +571,7 @@ static const double slcan_bitrates[] = {10e3, 20e3, 50e3, 100e3, 125e3, 250e3, 5
 typedef struct {
     svsdp_design_targets_t targets;
     double friction_scale, mass_scale; /* estimate / nominal, applied to the model */
+    double reaction[SVSDP_FAULT_COUNT]; /* stop category of each fault bit */
 } controller_values_t;
 
 #define RT_DOUBLE(key, unit, lo, hi, flags, field) \
@@ -521,19 +581,22 @@ typedef struct {
 #define TARGET(key, unit, lo, hi, flags, field) \
     {key, unit, lo, hi, flags, STORE_REAL, offsetof(controller_values_t, targets.field), 1}
 #define ESTIMATE(key, field) {key, "1", 0.0, 10.0, Q_MIN_OPEN, STORE_DOUBLE, offsetof(controller_values_t, field), 1}
+#define REACTION(key, bit) \
+    {"fault_reaction." key, "1", 0.0, 2.0, Q_INTEGER, STORE_DOUBLE, offsetof(controller_values_t, reaction[bit]), 1}
 
 /* configs/runtime.yaml. The initial state and the program's targets are
  * checked against the plant and the design afterwards (check_across). */
 static const quantity_rule_t runtime_quantities[] = {
     /*        key                          unit     min      max    flags       field */
-    RT_DOUBLE("cycle.period",              "s",     0.0,     0.1,   Q_MIN_OPEN, period_s),
+    RT_DOUBLE("cycle.period",              "s",     RT_PERIOD_MIN_S, RT_PERIOD_MAX_S, 0, period_s),
     RT_INT(   "cycle.overrun_fault_count",          1,       1e6,               overrun_fault_count),
     RT_DOUBLE("cycle.duration",            "s",     0.0,     1e9,   0,          duration_s),
-    RT_DOUBLE("cycle.stop_ramp",           "s",     0.0,     60.0,  0,          stop_ramp_s),
+    RT_DOUBLE("cycle.stop_time",           "s",     0.0,     60.0,  Q_MIN_OPEN, stop_time_s),
     RT_DOUBLE("cycle.progress_period",     "s",     0.0,     3600., 0,          progress_period_s),
     RT_INT(   "realtime.sched_priority",            0,       99,                sched_priority),
     RT_INT(   "realtime.cpu",                       -1,      1023,              cpu),
-    RT_INT(   "io.input_timeout_periods",           1,       1e6,               input_timeout_periods),
+    RT_INT(   "io.input_timeout_periods",  1, RT_INPUT_TIMEOUT_PERIODS_MAX,         input_timeout_periods),
+    RT_DOUBLE("io.enable_wait",            "s",     0.0,     60.0,  0,          enable_wait_s),
     {"io.can_bitrate", "bit/s", 10e3, 1e6, Q_INTEGER | Q_SLCAN_BITRATE, STORE_INT,
      offsetof(rt_config_t, can_bitrate_bps), 1},
     RT_DOUBLE("sim.initial.position",      "m",     0.0,     10.0,  0,          sim_x0_m),
@@ -542,6 +605,7 @@ static const quantity_rule_t runtime_quantities[] = {
     RT_DOUBLE("sim.load_force",            "N",     -1e7,    1e7,   0,          sim_load_force_N),
     RT_INT(   "dds.domain_id",                      0,       230,               dds_domain_id),
     RT_INT(   "dds.telemetry_decimation",           1,       1e6,               telemetry_decimation),
+    RT_DOUBLE("dds.command_rate_limit",    "1/s",   0.0,     1e6,   Q_MIN_OPEN, command_rate_limit_hz),
     RT_STEP(  "program[].target",          "m",     0.0,     10.0),
     RT_STEP(  "program[].wait",            "s",     0.0,     1e6),
 };
@@ -577,6 +641,25 @@ static const quantity_rule_t controller_quantities[] = {
     TARGET("supervisor.pressurize_period",      "s",      0.0,  1e3,   Q_MIN_OPEN, pressurize_period_s),
     TARGET("supervisor.safe_valve_a_cmd",       "1",      0.0,  1.0,   0,          safe_valve_a_cmd),
     TARGET("supervisor.safe_valve_b_cmd",       "1",      0.0,  1.0,   0,          safe_valve_b_cmd),
+    TARGET("supervisor.drive_enable_timeout",   "s",      0.0,  60.0,  Q_MIN_OPEN, drive_enable_timeout_s),
+    TARGET("supervisor.speed_deviation",        "rad/s",  0.0,  1e9,   Q_MIN_OPEN, speed_deviation_radps),
+    TARGET("supervisor.speed_deviation_time",   "s",      0.0,  60.0,  Q_MIN_OPEN, speed_deviation_time_s),
+    TARGET("supervisor.crosscheck_speed_min",   "rad/s",  0.0,  1e9,   Q_MIN_OPEN, crosscheck_speed_min_radps),
+    TARGET("supervisor.crosscheck_displacement", "m",     0.0,  1.0,   Q_MIN_OPEN, crosscheck_displacement_m),
+    TARGET("supervisor.crosscheck_ratio_min",   "1",      0.0,  1.0,   Q_MIN_OPEN, crosscheck_ratio_min),
+    TARGET("supervisor.crosscheck_ratio_max",   "1",      1.0,  100.0, Q_MIN_OPEN, crosscheck_ratio_max),
+    TARGET("supervisor.position_stuck_time",    "s",      0.0,  60.0,  0,          position_stuck_time_s),
+    TARGET("supervisor.pressure_stuck_time",    "s",      0.0,  60.0,  0,          pressure_stuck_time_s),
+    TARGET("limits.pressure_limit",             "Pa",     0.0,  1e9,   Q_MIN_OPEN, pressure_limit_Pa),
+    TARGET("limits.pressure_limit_time_constant", "s",    0.0,  10.0,  Q_MIN_OPEN, pressure_limit_time_constant_s),
+    TARGET("limits.quick_stop_deceleration",    "m/s^2",  0.0,  1e3,   Q_MIN_OPEN, quick_stop_a_mps2),
+    TARGET("limits.quick_stop_jerk",            "m/s^3",  0.0,  1e5,   Q_MIN_OPEN, quick_stop_j_mps3),
+    REACTION("sensor_invalid", 0),   REACTION("position_range", 1),     REACTION("pressure_range", 2),
+    REACTION("speed_range", 3),      REACTION("position_rate", 4),      REACTION("pressure_rate", 5),
+    REACTION("following_error", 6),  REACTION("pressurize_timeout", 7), REACTION("external", 8),
+    REACTION("control_invalid", 9),  REACTION("stale_input", 10),       REACTION("drive_fault", 11),
+    REACTION("drive_not_ready", 12), REACTION("position_frozen", 13),   REACTION("speed_deviation", 14),
+    REACTION("sensor_stuck", 15),
 };
 
 static const char *const statuses[] = {"source", "derived", "inferred", "assumed", "design"};
@@ -1206,6 +1289,7 @@ static int runtime_from_doc(const reader_t *rd, const runtime_doc_t *doc, rt_con
     cfg->lock_memory = doc->realtime->lock_memory;
     cfg->realtime_required = doc->realtime->required;
     cfg->dds_enabled = doc->dds->enabled;
+    cfg->dds_scope = (rt_dds_scope_t)doc->dds->scope;
     cfg->program_autostart = doc->program_autostart;
     if (io_from_doc(rd, doc->io, cfg) != 0 ||
         resolve_path(rd, "sim.plant", doc->sim->plant, 0, files->sim_plant) != 0 ||
@@ -1213,6 +1297,14 @@ static int runtime_from_doc(const reader_t *rd, const runtime_doc_t *doc, rt_con
         resolve_path(rd, "controller.config", doc->controller->config, 0, files->controller_config) != 0 ||
         resolve_path(rd, "dds.config", doc->dds->config, 1, cfg->dds_config_path) != 0) {
         return -1;
+    }
+    if (cfg->dds_scope == RT_DDS_LOOPBACK && cfg->dds_config_path[0] != '\0') {
+        return fail(rd, "dds.config", "value '%s' with dds.scope loopback: expected '' (loopback uses the "
+                    "runtime's built-in configuration; a file is for dds.scope network)", doc->dds->config);
+    }
+    if (cfg->dds_scope == RT_DDS_NETWORK && cfg->dds_config_path[0] == '\0') {
+        return fail(rd, "dds.config", "value '' with dds.scope network: expected the Cyclone DDS XML that says "
+                    "which interfaces and peers (going beyond loopback is never a default)");
     }
     return program_from_doc(rd, doc, cfg);
 }
@@ -1263,6 +1355,29 @@ static int load_plant(const reader_t *rd, svsdp_plant_params_t *params, svsdp_pl
     return rc;
 }
 
+/* The stop categories of fault_reaction as the two masks of the targets. */
+static int reaction_masks(const reader_t *rd, controller_values_t *values) {
+    values->targets.stop1_faults = values->targets.stop2_faults = 0u;
+    for (int bit = 0; bit < SVSDP_FAULT_COUNT; ++bit) {
+        const int category = (int)values->reaction[bit];
+        const unsigned mask = 1u << bit;
+        if (category != SVSDP_STOP_0 && (mask & (unsigned)SVSDP_FAULTS_STOP0_ONLY) != 0u) {
+            char key[KEY_MAX];
+            const char *name = svsdp_fault_name(bit);
+            size_t n = (size_t)snprintf(key, sizeof key, "fault_reaction.");
+            for (size_t i = 0; name[i] != '\0' && n + 1 < sizeof key; ++i) {
+                key[n++] = (char)(name[i] >= 'A' && name[i] <= 'Z' ? name[i] - 'A' + 'a' : name[i]);
+            }
+            key[n] = '\0';
+            return fail(rd, key, "value %d: expected 0 (STOP 0): without a valid measurement or drive there is "
+                        "nothing to decelerate with", category);
+        }
+        values->targets.stop1_faults |= category == SVSDP_STOP_1 ? mask : 0u;
+        values->targets.stop2_faults |= category == SVSDP_STOP_2 ? mask : 0u;
+    }
+    return 0;
+}
+
 static int load_controller(const reader_t *rd, controller_values_t *values) {
     cyaml_config_t cc;
     cyaml_capture_t capture;
@@ -1272,7 +1387,7 @@ static int load_controller(const reader_t *rd, controller_values_t *values) {
         rc = quantities_from_doc(rd, doc, controller_quantities, CYAML_ARRAY_LEN(controller_quantities), values);
     }
     free_doc(rd, &cc, doc);
-    return rc;
+    return rc == 0 ? reaction_masks(rd, values) : rc;
 }
 
 /* The design model from the nominal plant, as harness/svsdp/controller.py
@@ -1311,9 +1426,9 @@ static void fill_model(svsdp_design_model_t *m, const svsdp_plant_params_t *p, c
  * Checks across files
  * ---------------------------------------------------------------------- */
 
-static int check_across(const reader_t *rt, const rt_config_t *cfg, const svsdp_plant_model_t *sim_plant,
-                        const char *sim_plant_file, const char *controller_plant_file,
-                        const char *controller_file) {
+static int check_across(const reader_t *rt, const reader_t *controller, const rt_config_t *cfg,
+                        const svsdp_plant_model_t *sim_plant, double nominal_relief_Pa, const char *sim_plant_file,
+                        const char *controller_plant_file, const char *controller_file) {
     const svsdp_plant_params_t *p = &sim_plant->p;
     const double p_floor = p->min_absolute_pressure_Pa - p->atmospheric_pressure_Pa;
     const double target_min = (double)cfg->targets.end_margin_m;
@@ -1336,6 +1451,18 @@ static int check_across(const reader_t *rt, const rt_config_t *cfg, const svsdp_
     if (svsdp_plant_reset(sim_plant, &state, cfg->sim_x0_m, cfg->sim_pA0_Pa, cfg->sim_pB0_Pa) != SVSDP_PLANT_OK) {
         return fail(rt, "sim.initial", "the plant of %s refused the initial state: expected x in [0, stroke], "
                     "pressures above the vapour floor", sim_plant_file);
+    }
+    const double relief = fmin(p->relief_setting_Pa, nominal_relief_Pa);
+    if (!((double)cfg->targets.pressure_limit_Pa < relief)) {
+        return fail(controller, "limits.pressure_limit", "value %s: expected below %.10g Pa (relief_valves.setting "
+                    "of %s and %s: the motion must yield before a relief valve opens)",
+                    value_text((double)cfg->targets.pressure_limit_Pa, "Pa").s, relief, sim_plant_file,
+                    controller_plant_file);
+    }
+    if (!(cfg->targets.pressure_limit_Pa < cfg->targets.pressure_max_Pa)) {
+        return fail(controller, "limits.pressure_limit", "value %s: expected below supervisor.pressure_max "
+                    "%.10g Pa (the limit acts before the plausibility check faults)",
+                    value_text((double)cfg->targets.pressure_limit_Pa, "Pa").s, (double)cfg->targets.pressure_max_Pa);
     }
     for (int i = 0; i < cfg->program_length; ++i) {
         const rt_program_step_t *s = &cfg->program[i];
@@ -1393,7 +1520,9 @@ static int load_all(const char *path, rt_config_t *cfg, char *err, size_t err_si
         return fail(&controller, NULL, "design refused the parameters (code %d) with the model of %s: expected "
                     "targets svsdp_design accepts (lib/include/svsdp/design.h)", code, files.controller_plant);
     }
-    return check_across(&rt, cfg, &sim_plant, files.sim_plant, files.controller_plant, files.controller_config);
+    snprintf(cfg->sim_plant_path, sizeof cfg->sim_plant_path, "%s", files.sim_plant);
+    return check_across(&rt, &controller, cfg, &sim_plant, nominal.p.relief_setting_Pa, files.sim_plant,
+                        files.controller_plant, files.controller_config);
 }
 
 int rt_config_load(const char *path, rt_config_t *cfg, char *err, size_t err_size) {

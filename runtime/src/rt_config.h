@@ -14,7 +14,18 @@
 #define RT_PROGRAM_MAX 64
 #define RT_PATH_MAX 512
 
+/* Ranges of the values other modules also check (one definition). */
+#define RT_PERIOD_MIN_S 1e-4                 /* cycle.period */
+#define RT_PERIOD_MAX_S 0.1
+#define RT_INPUT_TIMEOUT_PERIODS_MAX 100000  /* io.input_timeout_periods */
+
 typedef enum { RT_OVERRUN_SKIP = 0, RT_OVERRUN_FAULT = 1 } rt_overrun_policy_t;
+
+/* dds.scope: where DDS may reach. */
+typedef enum {
+    RT_DDS_LOOPBACK = 0,  /* this host only (a built-in loopback configuration unless dds.config names one) */
+    RT_DDS_NETWORK = 1    /* what the file dds.config says (required): any host on the domain may command */
+} rt_dds_scope_t;
 
 /* One step of the built-in program (what `make run` executes). */
 typedef enum {
@@ -35,11 +46,11 @@ typedef struct {
     char source_path[RT_PATH_MAX];       /* the runtime YAML itself */
 
     /* cycle */
-    double period_s;                     /* > 0, default 1e-3 */
+    double period_s;                     /* [RT_PERIOD_MIN_S, RT_PERIOD_MAX_S], default 1e-3 */
     rt_overrun_policy_t overrun_policy;
     int overrun_fault_count;             /* consecutive overruns that fault (policy fault) */
     double duration_s;                   /* 0 = until stopped */
-    double stop_ramp_s;                  /* controlled stop: speed reference ramp time */
+    double stop_time_s;                  /* the controlled stop at exit (STOP 1) may take this long, then STOP 0 */
     double progress_period_s;            /* progress line period, 0 = none */
 
     /* real time */
@@ -51,11 +62,13 @@ typedef struct {
     /* I/O */
     char io[RT_PATH_MAX];                /* default driver: "sim", "slcan:DEV", "socketcan:IF" */
     int input_timeout_periods;           /* stale after this many periods without a frame */
+    double enable_wait_s;                /* an ENABLE waits this long for fresh inputs, then is refused */
     int can_bitrate_bps;                 /* SLCAN bitrate */
     char dbc_path[RT_PATH_MAX];          /* resolved against the config's folder */
 
     /* simulation (the sim driver) */
     svsdp_plant_params_t plant;          /* from the plant YAML */
+    char sim_plant_path[RT_PATH_MAX];    /* which file, for messages */
     double sim_x0_m, sim_pA0_Pa, sim_pB0_Pa, sim_load_force_N;
 
     /* controller */
@@ -64,14 +77,17 @@ typedef struct {
 
     /* DDS */
     int dds_enabled;
+    rt_dds_scope_t dds_scope;
     int dds_domain_id;
     int telemetry_decimation;            /* publish every Nth cycle */
-    char dds_config_path[RT_PATH_MAX];   /* Cyclone XML; sets CYCLONEDDS_URI when not empty */
+    double command_rate_limit_hz;        /* commands per second and writer; stops are never limited */
+    char dds_config_path[RT_PATH_MAX];   /* Cyclone XML; "" with scope loopback: the built-in one */
 
     /* the built-in program */
     rt_program_step_t program[RT_PROGRAM_MAX];
     int program_length;
-    int program_autostart;               /* run it from the first cycle (else on START_TRAJECTORY) */
+    int program_autostart;               /* with --io sim (or --autostart): run it from the first
+                                            cycle; else its moves run on START_TRAJECTORY */
 } rt_config_t;
 
 /* Load path (NULL: $SVSDP_CONFIG, else configs/runtime.yaml relative to the

@@ -7,7 +7,7 @@
  * which is the only one that calls DDS between start and stop. Each queue
  * has one producer and one consumer (rt_spsc.h):
  *
- *   svsdp/command   DDS -> bridge -> commands  -> cycle
+ *   svsdp/command   DDS -> bridge -> commands  -> cycle  (stops: -> stop word -> cycle)
  *   svsdp/setpoint  DDS -> bridge -> setpoints -> cycle
  *   svsdp/telemetry cycle   -> telemetry -> bridge -> DDS
  *   svsdp/status    monitor -> status    -> bridge -> DDS
@@ -25,7 +25,9 @@
  *   command:   reliable, volatile, keep all, at most COMMAND_HISTORY samples
  *              (reader): nothing is lost; when the cycle does not pop, the
  *              bridge stops taking and the reliable protocol pushes back on
- *              the writers once the history is full.
+ *              the writers once the history is full. The stop commands are
+ *              taken first through a query condition, wherever they are in
+ *              the history, and never wait behind the others.
  *   setpoint:  reliable, volatile, keep last SETPOINT_HISTORY (reader): the
  *              newest win when the cycle falls behind.
  */
@@ -62,6 +64,30 @@
 #define BRIDGE_WAIT DDS_MSECS(10)
 #define BACKLOG_SLEEP DDS_MSECS(1)
 #define MAX_BLOCKING DDS_MSECS(100)
+#define RATE_WRITERS 16   /* writers the rate limiter tells apart (the least recent is forgotten) */
+#define RATE_BURST 10.0   /* commands a writer may send at once before its rate applies */
+
+/* dds.scope loopback: this host only, unicast to 127.0.0.1 (lo has no
+ * multicast here), enough participant indices for the runtime, clients and
+ * tests. configs/cyclonedds.xml is the same for the clients (a test checks). */
+#define RT_DDS_LOOPBACK_XML                                                                        \
+    "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>" \
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/>"  \
+    "</Peers><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>" \
+    "</Discovery></Domain></CycloneDDS>"
+
+/* the cycle's command kinds are the IDL's CommandKind */
+#define SAME_KIND(name) _Static_assert((int)RT_COMMAND_##name == (int)svsdp_COMMAND_##name, #name)
+SAME_KIND(ENABLE);
+SAME_KIND(DISABLE);
+SAME_KIND(START_TRAJECTORY);
+SAME_KIND(HOLD);
+SAME_KIND(RESUME);
+SAME_KIND(RESET_FAULT);
+SAME_KIND(MOVE_TO);
+SAME_KIND(STOP);
+SAME_KIND(QUICK_STOP);
+#undef SAME_KIND
 
 _Static_assert(sizeof(((svsdp_Status *)0)->state_name) == sizeof(((rt_status_t *)0)->state_name) + 1,
                "string<24> state_name: rt_status_t and the IDL differ");
@@ -69,6 +95,14 @@ _Static_assert(sizeof(((svsdp_Status *)0)->fault_reasons) == sizeof(((rt_status_
                "string<256> fault_reasons: rt_status_t and the IDL differ");
 _Static_assert(sizeof(((svsdp_Status *)0)->last_rejection) == sizeof(((rt_status_t *)0)->last_rejection) + 1,
                "string<128> last_rejection: rt_status_t and the IDL differ");
+_Static_assert(sizeof(((svsdp_Status *)0)->command_rejections) ==
+                   sizeof(((rt_status_t *)0)->command_rejections) + 1,
+               "string<256> command_rejections: rt_status_t and the IDL differ");
+_Static_assert(sizeof(((svsdp_Status *)0)->last_setpoint_rejection) ==
+                   sizeof(((rt_status_t *)0)->last_setpoint_rejection) + 1,
+               "string<128> last_setpoint_rejection: rt_status_t and the IDL differ");
+_Static_assert(sizeof(((svsdp_Status *)0)->stale_inputs) == sizeof(((rt_status_t *)0)->stale_inputs) + 1,
+               "string<32> stale_inputs: rt_status_t and the IDL differ");
 
 RT_SPSC_DEFINE(rt_dds_cmdq, rt_command_t, COMMAND_QUEUE);
 RT_SPSC_DEFINE(rt_dds_spq, rt_setpoint_t, SETPOINT_QUEUE);
@@ -87,14 +121,30 @@ struct rt_dds {
     atomic_uint_least64_t status_dropped;    /* monitor */
     atomic_uint_least64_t telemetry_written, status_written, write_errors; /* bridge */
     atomic_uint_least64_t commands_received, setpoints_received;          /* bridge */
+    atomic_uint_least64_t stops_received, rate_limited, queue_full;      /* bridge */
+    atomic_uint_least32_t last_rate_limited_id;                           /* bridge */
+
+    /* the stop word: the bridge counts a stop command (stop_count first),
+     * records its id and sets its bit; the cycle takes the bits at once */
+    atomic_uint stop_bits;
+    atomic_uint_least32_t stop_count;
+    atomic_uint_least32_t stop_ids[RT_STOPS];
+
+    /* per-writer token buckets (the bridge's only) */
+    struct {
+        dds_instance_handle_t writer; /* 0: free */
+        double tokens;
+        dds_time_t last;
+    } rate[RATE_WRITERS];
+    double rate_hz;
 
     uint64_t decimation;
     atomic_bool stop;
 
-    dds_entity_t participant;
+    dds_entity_t domain, participant;
     dds_entity_t topic_telemetry, topic_status, topic_command, topic_setpoint;
     dds_entity_t wr_telemetry, wr_status, rd_command, rd_setpoint;
-    dds_entity_t rc_command, rc_setpoint, guard, waitset;
+    dds_entity_t rc_command, qc_stop, rc_setpoint, guard, waitset;
     pthread_t thread;
     int thread_started;
 };
@@ -172,9 +222,27 @@ static void status_to_dds(const rt_status_t *r, svsdp_Status *s) {
     s->commands_rejected = r->commands_rejected;
     s->last_command_id = r->last_command_id;
     copy_string(s->last_rejection, sizeof s->last_rejection, r->last_rejection, sizeof r->last_rejection);
+    copy_string(s->command_rejections, sizeof s->command_rejections, r->command_rejections,
+                sizeof r->command_rejections);
+    s->setpoints_accepted = r->setpoints_accepted;
+    s->setpoints_rejected = r->setpoints_rejected;
+    copy_string(s->last_setpoint_rejection, sizeof s->last_setpoint_rejection, r->last_setpoint_rejection,
+                sizeof r->last_setpoint_rejection);
+    copy_string(s->stale_inputs, sizeof s->stale_inputs, r->stale_inputs, sizeof r->stale_inputs);
+    s->drive_status = r->drive_status;
+    s->fault_cycle = r->fault_cycle;
+    s->fault_time_s = r->fault_time_s;
 }
 
 /* ---- the cycle side: lock-free, allocation-free, no DDS ---------------- */
+
+void rt_dds_take_stops(rt_dds_t *dds, rt_stops_t *out) {
+    out->bits = atomic_exchange_explicit(&dds->stop_bits, 0u, memory_order_acquire);
+    out->count = atomic_load_explicit(&dds->stop_count, memory_order_acquire);
+    for (int i = 0; i < RT_STOPS; i++) {
+        out->id[i] = atomic_load_explicit(&dds->stop_ids[i], memory_order_relaxed);
+    }
+}
 
 int rt_dds_pop_command(rt_dds_t *dds, rt_command_t *out) {
     return rt_dds_cmdq_pop(&dds->commands, out);
@@ -219,13 +287,72 @@ void rt_dds_get_stats(const rt_dds_t *dds, rt_dds_stats_t *out) {
     out->write_errors = get(&dds->write_errors);
     out->commands_received = get(&dds->commands_received);
     out->setpoints_received = get(&dds->setpoints_received);
+    out->stops_received = get(&dds->stops_received);
+    out->commands_rate_limited = get(&dds->rate_limited);
+    out->commands_queue_full = get(&dds->queue_full);
+    out->last_rate_limited_id = atomic_load_explicit(&dds->last_rate_limited_id, memory_order_relaxed);
 }
 
 /* ---- the bridge thread ------------------------------------------------ */
 
-/* Take commands while the cycle-bound queue has room. 1 when the queue is
- * full and DDS still holds commands (the caller then polls instead of
- * waiting: the read condition stays triggered). */
+/* RT_STOP_* of a stop command, or -1. */
+static int stop_of(int32_t kind) {
+    switch (kind) {
+    case RT_COMMAND_DISABLE: return RT_STOP_DISABLE;
+    case RT_COMMAND_QUICK_STOP: return RT_STOP_QUICK_STOP;
+    case RT_COMMAND_STOP: return RT_STOP_STOP;
+    case RT_COMMAND_HOLD: return RT_STOP_HOLD;
+    default: return -1;
+    }
+}
+
+/* A writer's token bucket: 1 when it may send one more command now. */
+static int rate_allows(rt_dds_t *d, dds_instance_handle_t writer, dds_time_t now) {
+    int slot = -1, oldest = 0;
+    for (int i = 0; i < RATE_WRITERS; i++) {
+        if (d->rate[i].writer == writer) {
+            slot = i;
+            break;
+        }
+        if (d->rate[i].last < d->rate[oldest].last) {
+            oldest = i;
+        }
+    }
+    if (slot < 0) { /* a new writer (or the least recent one forgotten) starts with a full burst */
+        slot = oldest;
+        d->rate[slot].writer = writer;
+        d->rate[slot].tokens = RATE_BURST;
+        d->rate[slot].last = now;
+    }
+    const double dt_s = (double)(now - d->rate[slot].last) * 1e-9; /* < 0: out of order, no credit */
+    double tokens = d->rate[slot].tokens + (dt_s > 0.0 ? dt_s * d->rate_hz : 0.0);
+    d->rate[slot].tokens = tokens > RATE_BURST ? RATE_BURST : tokens;
+    if (now > d->rate[slot].last) {
+        d->rate[slot].last = now;
+    }
+    if (d->rate[slot].tokens < 1.0) {
+        return 0;
+    }
+    d->rate[slot].tokens -= 1.0;
+    return 1;
+}
+
+static void record_stop(rt_dds_t *d, int stop, uint32_t id) {
+    atomic_fetch_add_explicit(&d->stop_count, 1u, memory_order_release);
+    atomic_store_explicit(&d->stop_ids[stop], id, memory_order_relaxed);
+    atomic_fetch_or_explicit(&d->stop_bits, 1u << stop, memory_order_release);
+    bump(&d->stops_received);
+}
+
+static bool is_stop_sample(const void *sample) {
+    return stop_of(((const svsdp_Command *)sample)->kind) >= 0;
+}
+
+/* The stop commands first, wherever they are in the reader's history (a
+ * query condition), then the others in order while the cycle's queue has
+ * room, through the rate limiter. 1 when the queue is full and DDS still
+ * holds commands (the caller then polls: a full history pushes back on the
+ * writers, nothing is lost). */
 static int take_commands(rt_dds_t *d) {
     svsdp_Command samples[TAKE_BATCH];
     void *ptrs[TAKE_BATCH];
@@ -233,13 +360,21 @@ static int take_commands(rt_dds_t *d) {
     for (int i = 0; i < TAKE_BATCH; i++) {
         ptrs[i] = &samples[i];
     }
+    dds_return_t n;
+    while ((n = dds_take(d->qc_stop, ptrs, infos, TAKE_BATCH, TAKE_BATCH)) > 0) {
+        for (dds_return_t i = 0; i < n; i++) {
+            if (infos[i].valid_data) {
+                record_stop(d, stop_of(samples[i].kind), samples[i].id);
+            }
+        }
+    }
     for (;;) {
         const size_t space = rt_dds_cmdq_space(&d->commands);
         if (space == 0) {
             return dds_triggered(d->rc_command) > 0;
         }
         const uint32_t max = space < TAKE_BATCH ? (uint32_t)space : (uint32_t)TAKE_BATCH;
-        const dds_return_t n = dds_take(d->rc_command, ptrs, infos, TAKE_BATCH, max);
+        n = dds_take(d->rc_command, ptrs, infos, TAKE_BATCH, max);
         if (n <= 0) {
             return 0;
         }
@@ -247,9 +382,25 @@ static int take_commands(rt_dds_t *d) {
             if (!infos[i].valid_data) {
                 continue; /* a writer went away: no sample */
             }
+            const int stop = stop_of(samples[i].kind);
+            if (stop >= 0) { /* arrived after the query condition's take */
+                record_stop(d, stop, samples[i].id);
+                continue;
+            }
+            /* the writer's own send times: a burst the bridge takes at once is
+             * judged by how fast it was sent (a flood, a bug: not security) */
+            if (!rate_allows(d, infos[i].publication_handle, infos[i].source_timestamp)) {
+                bump(&d->rate_limited);
+                atomic_store_explicit(&d->last_rate_limited_id, samples[i].id, memory_order_relaxed);
+                continue;
+            }
             /* delivered as received: the cycle validates kind, target and state */
-            const rt_command_t c = {samples[i].id, (int)samples[i].kind, samples[i].target_m};
-            (void)rt_dds_cmdq_push(&d->commands, &c); /* cannot fail: space reserved */
+            const rt_command_t c = {samples[i].id, samples[i].kind, samples[i].target_m,
+                                    atomic_load_explicit(&d->stop_count, memory_order_relaxed)};
+            if (rt_dds_cmdq_push(&d->commands, &c) != 0) {
+                bump(&d->queue_full); /* cannot happen: space reserved */
+                continue;
+            }
             bump(&d->commands_received);
         }
         if ((uint32_t)n < max) {
@@ -335,8 +486,10 @@ static void *bridge_main(void *arg) {
 /* ---- start, stop ------------------------------------------------------ */
 
 static void destroy(rt_dds_t *d) {
-    if (d->participant > 0) {
-        (void)dds_delete(d->participant); /* and everything created in it */
+    if (d->domain > 0) {
+        (void)dds_delete(d->domain); /* and everything created in it */
+    } else if (d->participant > 0) {
+        (void)dds_delete(d->participant);
     }
     free(d);
 }
@@ -357,18 +510,20 @@ rt_dds_t *rt_dds_start(const rt_config_t *cfg, char *err, size_t err_size) {
         snprintf(err, err_size, "dds: domain_id %d: expected 0 ... 232", cfg->dds_domain_id);
         return NULL;
     }
+    /* the configuration: the named file, or the built-in loopback one */
+    char config[PATH_MAX + 16];
     if (cfg->dds_config_path[0] != '\0') {
         char abs[PATH_MAX];
         if (realpath(cfg->dds_config_path, abs) == NULL) {
             snprintf(err, err_size, "dds: config %s: %s", cfg->dds_config_path, strerror(errno));
             return NULL;
         }
-        char uri[PATH_MAX + 16];
-        snprintf(uri, sizeof uri, "file://%s", abs);
-        if (setenv("CYCLONEDDS_URI", uri, 1) != 0) {
-            snprintf(err, err_size, "dds: setenv CYCLONEDDS_URI: %s", strerror(errno));
-            return NULL;
-        }
+        snprintf(config, sizeof config, "file://%s", abs);
+    } else if (cfg->dds_scope == RT_DDS_LOOPBACK) {
+        snprintf(config, sizeof config, "%s", RT_DDS_LOOPBACK_XML);
+    } else {
+        snprintf(err, err_size, "dds: scope network without a configuration file");
+        return NULL;
     }
 
     const size_t size = (sizeof(rt_dds_t) + RT_SPSC_CACHE_LINE - 1) / RT_SPSC_CACHE_LINE * RT_SPSC_CACHE_LINE;
@@ -389,10 +544,30 @@ rt_dds_t *rt_dds_start(const rt_config_t *cfg, char *err, size_t err_size) {
     atomic_init(&d->write_errors, 0);
     atomic_init(&d->commands_received, 0);
     atomic_init(&d->setpoints_received, 0);
+    atomic_init(&d->stops_received, 0);
+    atomic_init(&d->rate_limited, 0);
+    atomic_init(&d->queue_full, 0);
+    atomic_init(&d->last_rate_limited_id, 0);
+    atomic_init(&d->stop_bits, 0u);
+    atomic_init(&d->stop_count, 0u);
+    for (int i = 0; i < RT_STOPS; i++) {
+        atomic_init(&d->stop_ids[i], 0u);
+    }
+    d->rate_hz = cfg->command_rate_limit_hz > 0.0 ? cfg->command_rate_limit_hz : 1e9;
     atomic_init(&d->stop, false);
     d->decimation = cfg->telemetry_decimation > 0 ? (uint64_t)cfg->telemetry_decimation : 1u;
 
     dds_entity_t rc;
+    d->domain = dds_create_domain((dds_domainid_t)cfg->dds_domain_id, config);
+    if (d->domain < 0) {
+        char what[RT_PATH_MAX + 64];
+        snprintf(what, sizeof what, "create domain %d with %s", cfg->dds_domain_id,
+                 cfg->dds_config_path[0] ? cfg->dds_config_path : "the loopback configuration");
+        fail_dds(err, err_size, what, d->domain);
+        d->domain = 0;
+        destroy(d);
+        return NULL;
+    }
     d->participant = dds_create_participant((dds_domainid_t)cfg->dds_domain_id, NULL, NULL);
     if (d->participant < 0) {
         char what[64];
@@ -471,6 +646,11 @@ rt_dds_t *rt_dds_start(const rt_config_t *cfg, char *err, size_t err_size) {
     d->rc_command = rc = dds_create_readcondition(d->rd_command, DDS_ANY_STATE);
     if (rc < 0) {
         fail_dds(err, err_size, "create read condition svsdp/command", rc);
+        goto fail;
+    }
+    d->qc_stop = rc = dds_create_querycondition(d->rd_command, DDS_ANY_STATE, is_stop_sample);
+    if (rc < 0) {
+        fail_dds(err, err_size, "create query condition svsdp/command (stops)", rc);
         goto fail;
     }
     d->rc_setpoint = rc = dds_create_readcondition(d->rd_setpoint, DDS_ANY_STATE);

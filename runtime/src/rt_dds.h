@@ -12,12 +12,38 @@
 
 #include "rt_config.h"
 
+/* Command kinds (the IDL's CommandKind; rt_dds.c checks they agree). */
+enum {
+    RT_COMMAND_ENABLE = 0,
+    RT_COMMAND_DISABLE = 1,
+    RT_COMMAND_START_TRAJECTORY = 2,
+    RT_COMMAND_HOLD = 3,
+    RT_COMMAND_RESUME = 4,
+    RT_COMMAND_RESET_FAULT = 5,
+    RT_COMMAND_MOVE_TO = 6,
+    RT_COMMAND_STOP = 7,
+    RT_COMMAND_QUICK_STOP = 8,
+    RT_COMMAND_KINDS = 9
+};
+
+/* The stop commands, strongest first: a bit each in the stop word. They
+ * never queue: the bridge sets their bit, the cycle takes all bits at once. */
+enum { RT_STOP_DISABLE = 0, RT_STOP_QUICK_STOP = 1, RT_STOP_STOP = 2, RT_STOP_HOLD = 3, RT_STOPS = 4 };
+
 /* A command as the cycle sees it (from svsdp/command). */
 typedef struct {
     uint32_t id;
-    int kind;            /* svsdp_CommandKind of the IDL: 0 ENABLE ... 6 MOVE_TO; others are invalid */
+    int32_t kind;        /* RT_COMMAND_*; any other value is counted and rejected (UNKNOWN_COMMAND) */
     double target_m;     /* MOVE_TO only */
+    uint32_t stops_before; /* stop commands the bridge had seen before this one (rt_dds_take_stops) */
 } rt_command_t;
+
+/* The stop commands that arrived since the last call. */
+typedef struct {
+    unsigned bits;               /* 1 << RT_STOP_*: which kinds */
+    uint32_t id[RT_STOPS];       /* the newest command id of each */
+    uint32_t count;              /* stop commands seen so far (compare rt_command_t.stops_before) */
+} rt_stops_t;
 
 /* A setpoint sample (from svsdp/setpoint). */
 typedef struct {
@@ -48,18 +74,33 @@ typedef struct {
     uint64_t commands_accepted, commands_rejected;
     uint32_t last_command_id;
     char last_rejection[128];
+    char command_rejections[256];
+    uint64_t setpoints_accepted, setpoints_rejected;
+    char last_setpoint_rejection[128];
+    char stale_inputs[32];
+    uint32_t drive_status;
+    uint64_t fault_cycle;
+    double fault_time_s;
 } rt_status_t;
 
 typedef struct rt_dds rt_dds_t;
 
 /* Create the participant (domain cfg->dds_domain_id; CYCLONEDDS_URI from
- * cfg->dds_config_path when set), the topics, readers and writers, and start
- * the bridge thread. Outside the cycle (allocates). NULL with a message in
- * err on failure. */
+ * cfg->dds_config_path when set, else, with dds.scope loopback, the built-in
+ * loopback configuration RT_DDS_LOOPBACK_XML), the topics, readers and
+ * writers, and start the bridge thread. Outside the cycle (allocates). NULL
+ * with a message in err on failure. */
 rt_dds_t *rt_dds_start(const rt_config_t *cfg, char *err, size_t err_size);
 
 /* In the cycle: lock-free, never block. pop: 1 when one was taken, else 0.
- * push: 0, or -1 when the queue was full (the sample is dropped; counted). */
+ * push: 0, or -1 when the queue was full (the sample is dropped; counted).
+ * Commands: the stop kinds (DISABLE, QUICK_STOP, STOP, HOLD) never reach
+ * the command queue: take_stops returns them (and clears them) at once,
+ * whatever is queued. The other kinds are rate-limited per writer in the
+ * bridge (cfg->command_rate_limit_hz, a burst of RATE_BURST) and queued in
+ * order; those over the limit, and those that find the queue full, are
+ * counted (rt_dds_stats_t) and never queued. */
+void rt_dds_take_stops(rt_dds_t *dds, rt_stops_t *out);
 int rt_dds_pop_command(rt_dds_t *dds, rt_command_t *out);
 int rt_dds_pop_setpoint(rt_dds_t *dds, rt_setpoint_t *out);
 int rt_dds_push_telemetry(rt_dds_t *dds, const rt_telemetry_t *t);
@@ -85,6 +126,10 @@ typedef struct {
     uint64_t telemetry_written, status_written;      /* dds_write succeeded */
     uint64_t write_errors;                           /* dds_write failed */
     uint64_t commands_received, setpoints_received;  /* taken from DDS, queued for the cycle */
+    uint64_t stops_received;                         /* stop commands (the stop word) */
+    uint64_t commands_rate_limited;                  /* over a writer's rate: rejected RATE_LIMITED */
+    uint64_t commands_queue_full;                    /* the command queue was full: rejected QUEUE_FULL */
+    uint32_t last_rate_limited_id;                   /* the newest of those, for the status */
 } rt_dds_stats_t;
 void rt_dds_get_stats(const rt_dds_t *dds, rt_dds_stats_t *out);
 

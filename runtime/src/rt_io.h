@@ -14,13 +14,15 @@
 #include <stdint.h>
 
 #include "rt_config.h"
+#include "svsdp/supervisor.h"
 
-/* Bits of rt_inputs_t.stale: which input has not been refreshed within the
- * configured timeout (config io.input_timeout_periods). */
+/* Bits of rt_inputs_t.stale: which input has not arrived yet or has not
+ * been refreshed within the configured timeout (io.input_timeout_periods);
+ * the controller's own bits (svsdp_controller_inputs_t.stale). */
 enum {
-    RT_STALE_DRIVE = 1,      /* drive feedback (speed, torque, status) */
-    RT_STALE_PRESSURES = 2,  /* chamber pressures */
-    RT_STALE_POSITION = 4    /* cylinder position */
+    RT_STALE_DRIVE = SVSDP_STALE_DRIVE,          /* drive feedback (speed, torque, status) */
+    RT_STALE_PRESSURES = SVSDP_STALE_PRESSURES,  /* chamber pressures */
+    RT_STALE_POSITION = SVSDP_STALE_POSITION     /* cylinder position */
 };
 
 /* What a driver delivers each cycle. Measurements keep their last good
@@ -30,13 +32,13 @@ typedef struct {
     double pA_Pa, pB_Pa;     /* chamber pressures, gauge */
     double wm_radps;         /* motor speed */
     double torque_Nm;        /* motor torque (drive feedback) */
-    unsigned drive_status;   /* drive's own status bits */
+    unsigned drive_status;   /* drive's own status bits (SVSDP_DRIVE_ENABLED, SVSDP_DRIVE_FAULT, ...) */
     unsigned stale;          /* RT_STALE_* */
 } rt_inputs_t;
 
 /* What the cycle commands. */
 typedef struct {
-    int enable;              /* drive power stage enabled */
+    int enable;              /* drive power stage enabled (the controller's drive_enable) */
     double wm_ref_radps;     /* speed reference */
     double valve_a_cmd;      /* [0, 1] */
     double valve_b_cmd;      /* [0, 1] */

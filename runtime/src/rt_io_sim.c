@@ -13,6 +13,7 @@ typedef struct {
     int substeps;
     double step_s;
     double load_force_N;
+    int enabled;                 /* the last enable command: the simulated power stage follows it */
     rt_io_counters_t counters;
 } sim_t;
 
@@ -32,7 +33,9 @@ static int sim_open(void **ctx, const rt_config_t *cfg, const char *device, char
     const double step = cfg->plant.integration_step_s;
     s->substeps = (int)lround(cfg->period_s / step);
     if (s->substeps < 1 || fabs(s->substeps * step - cfg->period_s) > 1e-9 * cfg->period_s) {
-        snprintf(err, n, "sim: cycle.period %g s is not a multiple of the plant step %g s", cfg->period_s, step);
+        snprintf(err, n, "%s: cycle.period: value %.10g s: expected a multiple of integration.step %.10g s of %s "
+                 "(--io sim steps the plant a whole number of times per cycle)",
+                 cfg->source_path, cfg->period_s, step, cfg->sim_plant_path);
         free(s);
         return -1;
     }
@@ -56,13 +59,14 @@ static void sim_read(void *ctx, int64_t now_ns, rt_inputs_t *in) {
     in->pB_Pa = s->state.out.pB_Pa;
     in->wm_radps = s->state.out.wm_radps;
     in->torque_Nm = s->state.out.motor_torque_Nm;
-    in->drive_status = 0u;
+    in->drive_status = s->enabled ? (unsigned)SVSDP_DRIVE_ENABLED : 0u;
     in->stale = 0u;
 }
 
 static void sim_write(void *ctx, int64_t now_ns, const rt_outputs_t *out) {
     (void)now_ns;
     sim_t *s = ctx;
+    s->enabled = out->enable != 0;
     const svsdp_plant_inputs_t u = {out->enable ? out->wm_ref_radps : 0.0, out->valve_a_cmd, out->valve_b_cmd,
                                     s->load_force_N, out->hold_valve_a_cmd, out->hold_valve_b_cmd};
     for (int k = 0; k < s->substeps; ++k) {

@@ -9,9 +9,12 @@
 #include "rt_io.h"
 #include "rt_slcan.h"
 
-/* Bytes read per cycle at most (a full 1 Mbit/s bus is ~220 bytes/ms of
- * SLCAN lines); the rest waits in the kernel buffer for the next cycle. */
-#define RT_IO_SLCAN_RX_BUDGET 4096
+/* Bytes read per cycle at most: everything that has arrived, up to 64 KiB
+ * (the kernel's tty buffer). A full 1 Mbit/s bus is at most ~250 bytes/ms
+ * of SLCAN lines, so whatever else a line carries (noise, a flood) is read
+ * and counted in the same cycle as the frames behind it and cannot delay
+ * them by cycles; parsing 64 KiB costs ~0.1 ms. */
+#define RT_IO_SLCAN_RX_BUDGET 65536
 
 typedef struct {
     rt_slcan_t link;

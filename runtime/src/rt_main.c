@@ -2,7 +2,11 @@
  * svsdp-runtime: the PLC-style cyclic runtime of the SvSDP drive.
  *
  *   svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE]
- *                 [--duration S] [--summary FILE.json]
+ *                 [--duration S] [--summary FILE.json] [--autostart]
+ *
+ * The built-in program (runtime.yaml program) runs from the first cycle
+ * only with --io sim (program_autostart: true) or with --autostart; on real
+ * I/O the runtime waits for an operator's DDS command.
  *
  * Exit status: 0 finished without a latched fault, 3 finished in FAULT,
  * 2 usage or configuration error. SIGINT/SIGTERM: controlled stop.
@@ -34,7 +38,9 @@ static void on_signal(int sig) {
 
 static void usage(FILE *f) {
     fprintf(f, "usage: svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE] "
-               "[--duration S] [--summary FILE.json]\n");
+               "[--duration S] [--summary FILE.json] [--autostart]\n"
+               "  --autostart  run the built-in program from the first cycle on real I/O too\n"
+               "               (with --io sim it does when program_autostart is true)\n");
 }
 
 static const rt_io_driver_t *driver_for(const char *spec, const char **device) {
@@ -118,15 +124,23 @@ static void write_summary(const char *path, const rt_runtime_t *rt, const rt_sta
     fprintf(f, "  \"out_of_range\": %llu,\n  \"malformed\": %llu,\n  \"overflow\": %llu,\n  \"input_timeouts\": %llu,\n",
             (unsigned long long)st->out_of_range, (unsigned long long)st->malformed,
             (unsigned long long)st->overflow, (unsigned long long)st->input_timeouts);
-    fprintf(f, "  \"commands_accepted\": %llu,\n  \"commands_rejected\": %llu,\n  \"last_rejection\": \"%s\"\n}\n",
+    fprintf(f, "  \"commands_accepted\": %llu,\n  \"commands_rejected\": %llu,\n  \"last_rejection\": \"%s\",\n",
             (unsigned long long)st->commands_accepted, (unsigned long long)st->commands_rejected,
             st->last_rejection);
+    fprintf(f, "  \"command_rejections\": \"%s\",\n  \"setpoints_accepted\": %llu,\n  \"setpoints_rejected\": %llu,\n",
+            st->command_rejections, (unsigned long long)st->setpoints_accepted,
+            (unsigned long long)st->setpoints_rejected);
+    fprintf(f, "  \"last_setpoint_rejection\": \"%s\",\n  \"autostart\": %s,\n", st->last_setpoint_rejection,
+            rt->autostart ? "true" : "false");
+    fprintf(f, "  \"fault_cycle\": %llu,\n  \"fault_time_s\": %.9f\n}\n", (unsigned long long)st->fault_cycle,
+            st->fault_time_s);
     fclose(f);
 }
 
 int main(int argc, char **argv) {
     const char *config_path = NULL, *io_spec = NULL, *summary_path = NULL;
     double duration = NAN;
+    int autostart_flag = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const int has_value = i + 1 < argc;
@@ -143,6 +157,8 @@ int main(int argc, char **argv) {
                 fprintf(stderr, "svsdp-runtime: --duration: value '%s': expected seconds >= 0\n", argv[i]);
                 return 2;
             }
+        } else if (strcmp(a, "--autostart") == 0) {
+            autostart_flag = 1;
         } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             return 0;
@@ -175,6 +191,12 @@ int main(int argc, char **argv) {
     rt.cfg = &cfg;
     rt.driver = driver;
     rt.stop_signal = &g_stop;
+    /* nothing moves on a real machine unless an operator asked for it */
+    rt.autostart = autostart_flag || (driver == &rt_io_sim && cfg.program_autostart);
+    if (autostart_flag && cfg.program_length == 0) {
+        fprintf(stderr, "svsdp-runtime: --autostart: %s has no program\n", cfg.source_path);
+        return 2;
+    }
     svsdp_design_report_t report;
     const int rc = svsdp_design(&cfg.model, &cfg.targets, &rt.params, &report);
     if (rc != SVSDP_OK) {
@@ -237,9 +259,10 @@ int main(int argc, char **argv) {
             return 2;
         }
     }
-    printf("svsdp-runtime: io %s%s%s, period %.3f ms, duration %s, rt_active %s\n", driver->name,
+    printf("svsdp-runtime: io %s%s%s, period %.3f ms, duration %s, rt_active %s, program %s\n", driver->name,
            *device ? " " : "", device, cfg.period_s * 1e3, cfg.duration_s > 0 ? "set" : "until stopped",
-           rt.rt_active ? "true" : "false");
+           rt.rt_active ? "true" : "false",
+           rt.autostart ? "runs from the first cycle" : "waits for a DDS command (ENABLE, START_TRAJECTORY)");
     fflush(stdout);
 
     /* monitor: progress each progress_period, status each 100 ms */

@@ -22,6 +22,12 @@ int rt_program_first_move(const rt_config_t *cfg) {
     return 0;
 }
 
+void rt_program_again(rt_program_t *p) {
+    if (p->index > 0) {
+        p->index--;
+    }
+}
+
 int rt_program_running(const rt_program_t *p, const rt_config_t *cfg) {
     return p->index >= 0 && p->index < cfg->program_length;
 }

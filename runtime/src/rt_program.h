@@ -18,6 +18,8 @@ void rt_program_init(rt_program_t *p);
 void rt_program_start(rt_program_t *p, int from);
 /* Index of the first MOVE step, or 0. */
 int rt_program_first_move(const rt_config_t *cfg);
+/* The request step just returned is taken again by the next call. */
+void rt_program_again(rt_program_t *p);
 /* 1 while steps remain. */
 int rt_program_running(const rt_program_t *p, const rt_config_t *cfg);
 /* The request for this cycle (0 = none) and its target, given the time and

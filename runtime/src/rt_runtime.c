@@ -7,22 +7,6 @@
 #include <string.h>
 #include <time.h>
 
-static const char *const kCommandNames[] = {"ENABLE", "DISABLE", "START_TRAJECTORY", "HOLD",
-                                            "RESUME", "RESET_FAULT", "MOVE_TO"};
-static const char *const kFaultNames[] = {"SENSOR_INVALID", "POSITION_RANGE", "PRESSURE_RANGE",
-                                          "SPEED_RANGE", "POSITION_RATE", "PRESSURE_RATE",
-                                          "FOLLOWING_ERROR", "PRESSURIZE_TIMEOUT", "EXTERNAL",
-                                          "CONTROL_INVALID"};
-enum { COMMAND_KINDS = 7, REQUEST_MOVE = 3, REQUEST_DISABLE = 2 };
-
-/* Causes of SVSDP_FAULT_EXTERNAL that the runtime adds to the fault names. */
-enum { RUNTIME_FAULT_STALE = 1, RUNTIME_FAULT_OVERRUN = 2 };
-
-/* An input that has never arrived is stale from the start; it becomes a
- * fault once it has arrived and then stopped, or when it has not arrived
- * within this time after start-up (a rig that is still booting). */
-#define STARTUP_GRACE_S 1.0
-
 static int64_t now_ns(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -34,53 +18,35 @@ static struct timespec to_timespec(int64_t ns) {
     return ts;
 }
 
-void rt_fault_names(unsigned faults, char *buf, size_t size) {
+static void append_name(char *buf, size_t size, size_t *used, const char *name) {
+    if (*used < size) {
+        const int n = snprintf(buf + *used, size - *used, "%s%s", *used ? "," : "", name);
+        *used += n > 0 ? (size_t)n : 0;
+    }
+}
+
+void rt_fault_names(unsigned faults, unsigned causes, char *buf, size_t size) {
     size_t used = 0;
     buf[0] = '\0';
-    for (int i = 0; i < 10 && used < size; ++i) {
+    for (int i = 0; i < SVSDP_FAULT_COUNT; ++i) {
         if (faults & (1u << i)) {
-            const int n = snprintf(buf + used, size - used, "%s%s", used ? "," : "", kFaultNames[i]);
-            used += n > 0 ? (size_t)n : 0;
+            append_name(buf, size, &used, svsdp_fault_name(i));
         }
+    }
+    if (causes & RT_FAULT_CAUSE_OVERRUNS) {
+        append_name(buf, size, &used, "OVERRUNS");
     }
 }
 
-static int enabled_state(int st) {
-    return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
-           st == SVSDP_STATE_HOLD;
-}
-
-/* A DDS command as a controller request. START_TRAJECTORY starts the
- * program's moves instead (no request this cycle). Returns the request, or
- * -1 for a command that is rejected here (reason in why). */
-static int command_request(rt_runtime_t *rt, const rt_command_t *cmd, double *target, const char **why) {
-    *target = NAN;
-    switch (cmd->kind) {
-    case 0: return SVSDP_REQUEST_ENABLE;
-    case 1: return SVSDP_REQUEST_DISABLE;
-    case 2:
-        if (rt->out.state != SVSDP_STATE_READY) {
-            *why = "NOT_IN_THIS_STATE";
-            return -1;
+static void stale_names(unsigned stale, char *buf, size_t size) {
+    static const char *const names[] = {"DRIVE", "PRESSURES", "POSITION"};
+    size_t used = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < 3; ++i) {
+        if (stale & (1u << i)) {
+            append_name(buf, size, &used, names[i]);
         }
-        rt_program_start(&rt->program, rt_program_first_move(rt->cfg));
-        return SVSDP_REQUEST_NONE;
-    case 3: return SVSDP_REQUEST_HOLD;
-    case 4: return SVSDP_REQUEST_RESUME;
-    case 5: return SVSDP_REQUEST_RESET_FAULT;
-    case 6:
-        *target = cmd->target_m;
-        return SVSDP_REQUEST_MOVE;
-    default:
-        *why = "UNKNOWN_COMMAND";
-        return -1;
     }
-}
-
-static void reject(rt_runtime_t *rt, const rt_command_t *cmd, const char *why) {
-    rt->commands_rejected++;
-    const char *kind = (cmd->kind >= 0 && cmd->kind < COMMAND_KINDS) ? kCommandNames[cmd->kind] : "?";
-    snprintf(rt->last_rejection, sizeof rt->last_rejection, "%u %s: %s", (unsigned)cmd->id, kind, why);
 }
 
 static void publish_snapshot(rt_runtime_t *rt, double t_s) {
@@ -97,12 +63,16 @@ static void publish_snapshot(rt_runtime_t *rt, double t_s) {
     s->pB_Pa = rt->in.pB_Pa;
     s->state = rt->out.state;
     s->faults = rt->out.faults;
+    s->runtime_faults = rt->runtime_faults;
+    s->stale = rt->in.stale;
+    s->drive_status = rt->in.drive_status;
+    s->fault_cycle = rt->fault_cycle;
+    s->fault_ns = rt->fault_ns;
     rt->driver->counters(rt->io, &s->io);
     s->input_timeouts = rt->input_timeouts;
-    s->commands_accepted = rt->commands_accepted;
-    s->commands_rejected = rt->commands_rejected;
+    s->commands = rt->commands;
+    s->setpoints = rt->setpoints;
     s->last_command_id = rt->last_command_id;
-    memcpy(s->last_rejection, rt->last_rejection, sizeof s->last_rejection);
     s->max_abs_error_m = rt->max_abs_error_m;
     s->min_pA_Pa = rt->min_pA_Pa;
     s->min_pB_Pa = rt->min_pB_Pa;
@@ -131,13 +101,7 @@ void rt_status_fill(const rt_runtime_t *rt, const rt_snapshot_t *snap, int runni
     st->state = snap->state;
     snprintf(st->state_name, sizeof st->state_name, "%s", svsdp_state_name(snap->state));
     st->faults = snap->faults;
-    rt_fault_names(snap->faults, st->fault_reasons, sizeof st->fault_reasons);
-    if (rt->runtime_faults & RUNTIME_FAULT_STALE) {
-        strncat(st->fault_reasons, ",STALE_INPUT", sizeof st->fault_reasons - strlen(st->fault_reasons) - 1);
-    }
-    if (rt->runtime_faults & RUNTIME_FAULT_OVERRUN) {
-        strncat(st->fault_reasons, ",OVERRUNS", sizeof st->fault_reasons - strlen(st->fault_reasons) - 1);
-    }
+    rt_fault_names(snap->faults, snap->runtime_faults, st->fault_reasons, sizeof st->fault_reasons);
     st->rt_active = rt->rt_active;
     st->running = running;
     st->overruns = snap->overruns;
@@ -154,10 +118,174 @@ void rt_status_fill(const rt_runtime_t *rt, const rt_snapshot_t *snap, int runni
     st->malformed = snap->io.malformed;
     st->overflow = snap->io.overflow;
     st->input_timeouts = snap->input_timeouts;
-    st->commands_accepted = snap->commands_accepted;
-    st->commands_rejected = snap->commands_rejected;
+    st->commands_accepted = snap->commands.accepted;
+    st->commands_rejected = snap->commands.rejected;
     st->last_command_id = snap->last_command_id;
-    snprintf(st->last_rejection, sizeof st->last_rejection, "%s", snap->last_rejection);
+    snprintf(st->last_rejection, sizeof st->last_rejection, "%s", snap->commands.last);
+    rt_tally_format(&snap->commands, st->command_rejections, sizeof st->command_rejections);
+    st->setpoints_accepted = snap->setpoints.accepted;
+    st->setpoints_rejected = snap->setpoints.rejected;
+    snprintf(st->last_setpoint_rejection, sizeof st->last_setpoint_rejection, "%s", snap->setpoints.last);
+    stale_names(snap->stale, st->stale_inputs, sizeof st->stale_inputs);
+    st->drive_status = snap->drive_status;
+    st->fault_cycle = snap->fault_cycle;
+    st->fault_time_s = (double)snap->fault_ns * 1e-9;
+}
+
+/* This cycle's request from the operator: a stop first, else the oldest
+ * pending command, else the newest setpoint (rt_commands.h). *cmd is the
+ * command whose outcome the controller decides (have_cmd). */
+typedef struct {
+    int request;
+    double target_m;
+    int have_cmd;        /* cmd's outcome is the controller's refusal */
+    rt_command_t cmd;
+    int from_setpoint;   /* the request is the pending setpoint's MOVE */
+} rt_request_t;
+
+static void describe_setpoint(const rt_setpoint_t *sp, char *buf, size_t size) {
+    snprintf(buf, size, "%llu %.6g m", (unsigned long long)sp->seq, sp->x_m);
+}
+
+static void drop_setpoint(rt_runtime_t *rt, int reason) {
+    if (rt->have_setpoint) {
+        char what[64];
+        describe_setpoint(&rt->setpoint, what, sizeof what);
+        rt_tally_reject(&rt->setpoints, reason, what);
+        rt->have_setpoint = 0;
+    }
+}
+
+/* Commands and setpoints from DDS; the request of this cycle in *r. */
+static void operator_request(rt_runtime_t *rt, int64_t wake_ns, int shutting_down, rt_request_t *r) {
+    const rt_config_t *cfg = rt->cfg;
+    r->request = SVSDP_REQUEST_NONE;
+    r->target_m = NAN;
+    r->have_cmd = 0;
+    r->from_setpoint = 0;
+    if (rt->dds == NULL) {
+        return;
+    }
+    rt_dds_stats_t bridge;
+    rt_dds_get_stats(rt->dds, &bridge);
+    if (bridge.commands_rate_limited > rt->bridge_rate_limited) {
+        char what[48];
+        snprintf(what, sizeof what, "%u", (unsigned)bridge.last_rate_limited_id);
+        rt_tally_add(&rt->commands, RT_REASON_RATE_LIMITED, bridge.commands_rate_limited - rt->bridge_rate_limited,
+                     what);
+        rt->bridge_rate_limited = bridge.commands_rate_limited;
+    }
+    rt_command_t c;
+    for (size_t i = 0; i < RT_PENDING_MAX && rt_dds_pop_command(rt->dds, &c); ++i) {
+        rt_pending_push(&rt->pending, &c, &rt->commands);
+    }
+    rt_stops_t stops;
+    rt_dds_take_stops(rt->dds, &stops);
+
+    /* setpoints: the newest checked one waits for READY (latest wins) */
+    rt_setpoint_t sp;
+    while (rt_dds_pop_setpoint(rt->dds, &sp)) {
+        const int reason = shutting_down ? RT_REASON_SHUTTING_DOWN
+                                         : rt_setpoint_check(&sp, &rt->params.supervisor);
+        char what[64];
+        describe_setpoint(&sp, what, sizeof what);
+        if (reason != 0) {
+            rt_tally_reject(&rt->setpoints, reason, what);
+            continue;
+        }
+        if (rt->have_setpoint) {
+            rt_tally_accept(&rt->setpoints); /* superseded: the stream's newest wins */
+        }
+        rt->setpoint = sp;
+        rt->have_setpoint = 1;
+    }
+    if (rt->have_setpoint && rt->out.state != SVSDP_STATE_READY && rt->out.state != SVSDP_STATE_TRACKING) {
+        drop_setpoint(rt, SVSDP_REFUSAL_NOT_IN_THIS_STATE);
+    }
+
+    if (stops.bits != 0u) {
+        int which;
+        r->request = rt_stop_request(stops.bits, &which);
+        rt->last_command_id = stops.id[which];
+        for (int i = 0; i < RT_STOPS; ++i) {
+            if (stops.bits & (1u << i)) {
+                rt_tally_accept(&rt->commands); /* stops are never refused; the strongest acts */
+            }
+        }
+        rt_pending_supersede(&rt->pending, stops.count, &rt->commands);
+        if (which != RT_STOP_HOLD) {
+            rt_program_init(&rt->program); /* an operator's stop ends the program */
+            drop_setpoint(rt, RT_REASON_SUPERSEDED_BY_STOP);
+        }
+        return;
+    }
+    if (shutting_down) {
+        rt_pending_reject_all(&rt->pending, RT_REASON_SHUTTING_DOWN, &rt->commands);
+        return;
+    }
+    while (rt_pending_peek(&rt->pending, &c)) {
+        int request, reason;
+        double target;
+        char what[48];
+        snprintf(what, sizeof what, "%u %s", (unsigned)c.id, rt_command_name(c.kind));
+        rt->last_command_id = c.id;
+        const rt_action_t action = rt_command_check(&c, &rt->params.supervisor, &request, &target, &reason);
+        if (action == RT_ACTION_REJECT) {
+            rt_tally_reject(&rt->commands, reason, what);
+            rt_pending_pop(&rt->pending);
+            continue; /* a rejection costs no request: look at the next one */
+        }
+        if (action == RT_ACTION_START) {
+            if (rt->out.state == SVSDP_STATE_READY) {
+                rt_program_start(&rt->program, rt_program_first_move(cfg));
+                rt_tally_accept(&rt->commands);
+            } else {
+                rt_tally_reject(&rt->commands, SVSDP_REFUSAL_NOT_IN_THIS_STATE, what);
+            }
+            rt_pending_pop(&rt->pending);
+            continue;
+        }
+        if (c.kind == RT_COMMAND_ENABLE && !rt->pending.held) {
+            rt->pending.held_until_ns = wake_ns + (int64_t)llround(cfg->enable_wait_s * 1e9);
+        }
+        r->request = request;
+        r->target_m = target;
+        r->have_cmd = 1;
+        r->cmd = c;
+        return;
+    }
+    if (rt->have_setpoint && rt->out.state == SVSDP_STATE_READY) {
+        r->request = SVSDP_REQUEST_MOVE;
+        r->target_m = rt->setpoint.x_m;
+        r->from_setpoint = 1;
+    }
+}
+
+/* The outcome of this cycle's command or setpoint, from the controller. */
+static void operator_outcome(rt_runtime_t *rt, const rt_request_t *r, int64_t wake_ns) {
+    const int refusal = rt->out.refusal;
+    if (r->have_cmd) {
+        if (refusal == SVSDP_REFUSAL_INPUTS_NOT_READY && r->cmd.kind == RT_COMMAND_ENABLE &&
+            wake_ns < rt->pending.held_until_ns) {
+            rt->pending.held = 1; /* again next cycle, until io.enable_wait has passed */
+            return;
+        }
+        if (refusal == SVSDP_REFUSAL_NONE) {
+            rt_tally_accept(&rt->commands);
+        } else {
+            char what[48];
+            snprintf(what, sizeof what, "%u %s", (unsigned)r->cmd.id, rt_command_name(r->cmd.kind));
+            rt_tally_reject(&rt->commands, refusal, what);
+        }
+        rt_pending_pop(&rt->pending);
+    } else if (r->from_setpoint) {
+        if (refusal == SVSDP_REFUSAL_NONE) {
+            rt_tally_accept(&rt->setpoints);
+            rt->have_setpoint = 0;
+        } else {
+            drop_setpoint(rt, refusal);
+        }
+    }
 }
 
 void rt_run(rt_runtime_t *rt) {
@@ -165,15 +293,17 @@ void rt_run(rt_runtime_t *rt) {
     const int64_t period_ns = (int64_t)llround(cfg->period_s * 1e9);
     const int64_t start_ns = now_ns() + period_ns;
     const int64_t end_ns = cfg->duration_s > 0.0 ? start_ns + (int64_t)llround(cfg->duration_s * 1e9) : INT64_MAX;
-    const int64_t ramp_ns = (int64_t)llround(cfg->stop_ramp_s * 1e9);
+    const int64_t stop_time_ns = (int64_t)llround(cfg->stop_time_s * 1e9);
     int64_t next_ns = start_ns;
     int64_t stop_ns = -1;
-    int disable_sent = 0;
+    int quick_stop_sent = 0, disable_sent = 0;
+    int64_t program_enable_until_ns = -1;
     rt_program_init(&rt->program);
-    if (cfg->program_autostart && cfg->program_length > 0) {
+    if (rt->autostart && cfg->program_length > 0) {
         rt_program_start(&rt->program, 0);
     }
-    rt->pending_setpoint_m = NAN;
+    rt_pending_init(&rt->pending);
+    rt->have_setpoint = 0;
     rt->max_abs_error_m = 0.0;
     rt->min_pA_Pa = rt->min_pB_Pa = INFINITY;
     rt->out.state = SVSDP_STATE_DISABLED;
@@ -188,101 +318,89 @@ void rt_run(rt_runtime_t *rt) {
 
         /* read */
         rt->driver->read_inputs(rt->io, wake_ns, &rt->in);
+        if (rt->in.stale & ~rt->last_stale & rt->seen_fresh) {
+            rt->input_timeouts++; /* an input that had arrived went stale */
+        }
+        rt->last_stale = rt->in.stale;
         rt->seen_fresh |= ~rt->in.stale & (unsigned)(RT_STALE_DRIVE | RT_STALE_PRESSURES | RT_STALE_POSITION);
-        const unsigned stale_fault = rt->in.stale & (t_s >= STARTUP_GRACE_S ? ~0u : rt->seen_fresh);
-        if (stale_fault & ~rt->last_stale) {
-            rt->input_timeouts++;
-        }
-        rt->last_stale = stale_fault;
-        /* the reasons stay shown while the controller's fault is latched */
-        if (rt->out.faults == 0u && rt->out.state != SVSDP_STATE_FAULT) {
+        /* the causes stay shown while the controller's fault is latched */
+        if (rt->out.faults == 0u) {
             rt->runtime_faults = 0u;
-        }
-        if (stale_fault) {
-            rt->runtime_faults |= RUNTIME_FAULT_STALE;
         }
         const int overrun_fault = cfg->overrun_policy == RT_OVERRUN_FAULT &&
                                   rt->consecutive_overruns >= cfg->overrun_fault_count;
         if (overrun_fault) {
-            rt->runtime_faults |= RUNTIME_FAULT_OVERRUN;
+            rt->runtime_faults |= RT_FAULT_CAUSE_OVERRUNS;
         }
 
-        /* this cycle's request: a DDS command first, then a setpoint, then the program */
-        svsdp_controller_inputs_t cin;
-        cin.request = SVSDP_REQUEST_NONE;
-        cin.target_m = NAN;
-        rt_command_t cmd;
-        int have_cmd = 0;
+        /* this cycle's request: the stop at exit, an operator's, the program's */
         const int stopping = stop_ns >= 0;
-        if (!stopping && rt->dds != NULL && rt_dds_pop_command(rt->dds, &cmd)) {
-            const char *why = "";
-            double target;
-            const int req = command_request(rt, &cmd, &target, &why);
-            rt->last_command_id = cmd.id;
-            if (req < 0) {
-                reject(rt, &cmd, why);
-            } else if (req == SVSDP_REQUEST_NONE) {
-                rt->commands_accepted++;
-            } else {
-                cin.request = (svsdp_request_t)req;
-                cin.target_m = target;
-                have_cmd = 1;
+        rt_request_t req;
+        operator_request(rt, wake_ns, stopping, &req);
+        if (stopping && req.request != SVSDP_REQUEST_DISABLE) {
+            req.have_cmd = req.from_setpoint = 0;
+            req.request = SVSDP_REQUEST_NONE;
+            if (!quick_stop_sent) {
+                req.request = SVSDP_REQUEST_QUICK_STOP;
+                quick_stop_sent = 1;
+            } else if (!disable_sent && wake_ns - stop_ns >= stop_time_ns) {
+                req.request = SVSDP_REQUEST_DISABLE; /* the stop took too long: STOP 0 */
+                disable_sent = 1;
             }
         }
-        rt_setpoint_t sp;
-        while (rt->dds != NULL && rt_dds_pop_setpoint(rt->dds, &sp)) {
-            rt->pending_setpoint_m = sp.x_m; /* the newest wins */
-        }
-        if (!stopping && cin.request == SVSDP_REQUEST_NONE && !isnan(rt->pending_setpoint_m) &&
-            rt->out.state == SVSDP_STATE_READY) {
-            cin.request = SVSDP_REQUEST_MOVE;
-            cin.target_m = rt->pending_setpoint_m;
-            rt->pending_setpoint_m = NAN;
-        }
-        if (!stopping && cin.request == SVSDP_REQUEST_NONE) {
+        int from_program = 0;
+        if (!stopping && req.request == SVSDP_REQUEST_NONE) {
             double target;
-            cin.request = (svsdp_request_t)rt_program_next(&rt->program, cfg, t_s, rt->out.state, &target);
-            cin.target_m = target;
-        }
-        const int ramp_done = stopping && wake_ns - stop_ns >= ramp_ns;
-        if (ramp_done && !disable_sent) {
-            cin.request = (svsdp_request_t)REQUEST_DISABLE;
-            disable_sent = 1;
+            req.request = rt_program_next(&rt->program, cfg, t_s, rt->out.state, &target);
+            req.target_m = target;
+            from_program = req.request != SVSDP_REQUEST_NONE;
+            if (req.request == SVSDP_REQUEST_ENABLE && program_enable_until_ns < 0) {
+                program_enable_until_ns = wake_ns + (int64_t)llround(cfg->enable_wait_s * 1e9);
+            }
         }
 
         /* update */
+        svsdp_controller_inputs_t cin;
         cin.x_m = rt->in.x_m;
         cin.pA_Pa = rt->in.pA_Pa;
         cin.pB_Pa = rt->in.pB_Pa;
         cin.wm_radps = rt->in.wm_radps;
         cin.dt_s = cfg->period_s;
+        cin.request = (svsdp_request_t)req.request;
+        cin.target_m = req.target_m;
+        cin.stale = rt->in.stale;
+        cin.drive_status = rt->in.drive_status;
         /* the condition as it is now: the supervisor latches it */
-        cin.external_faults = (stale_fault || overrun_fault) ? (unsigned)SVSDP_FAULT_EXTERNAL : 0u;
+        cin.external_faults = overrun_fault ? (unsigned)SVSDP_FAULT_EXTERNAL : 0u;
+        const unsigned faults_before = rt->out.faults;
         svsdp_controller_step(&rt->params, &rt->ctrl, &cin, &rt->out);
-        if (have_cmd) {
-            if (rt->out.refusal != SVSDP_REFUSAL_NONE) {
-                reject(rt, &cmd, svsdp_refusal_name(rt->out.refusal));
+        operator_outcome(rt, &req, wake_ns);
+        if (from_program && req.request == SVSDP_REQUEST_ENABLE) {
+            if (rt->out.refusal == SVSDP_REFUSAL_INPUTS_NOT_READY && wake_ns < program_enable_until_ns) {
+                rt_program_again(&rt->program); /* the program's ENABLE waits for the inputs too */
             } else {
-                rt->commands_accepted++;
+                program_enable_until_ns = -1;
             }
+        }
+        if (rt->out.faults != 0u && faults_before == 0u) {
+            rt->fault_cycle = rt->cycles;
+            rt->fault_ns = wake_ns;
+        } else if (rt->out.faults == 0u) {
+            rt->fault_cycle = 0;
+            rt->fault_ns = 0;
+        }
+        if (rt->out.state == SVSDP_STATE_FAULT) {
+            rt_program_init(&rt->program); /* a fault ends the program */
         }
 
         /* write */
         rt_outputs_t o;
-        o.enable = enabled_state(rt->out.state);
+        o.enable = rt->out.drive_enable;
         o.wm_ref_radps = rt->out.wm_ref_radps;
         o.valve_a_cmd = rt->out.valve_a_cmd;
         o.valve_b_cmd = rt->out.valve_b_cmd;
-        /* PVLH valves as the controller says: open through the ramp, shut
-         * from the DISABLE at its end (the controller's safe outputs) */
         o.hold_valve_a_cmd = rt->out.hold_valve_a_cmd;
         o.hold_valve_b_cmd = rt->out.hold_valve_b_cmd;
-        if (stopping) {
-            const double left = 1.0 - (double)(wake_ns - stop_ns) / (double)(ramp_ns > 0 ? ramp_ns : 1);
-            o.wm_ref_radps *= left > 0.0 ? left : 0.0;
-            o.valve_a_cmd = rt->params.safe_valve_a_cmd;
-            o.valve_b_cmd = rt->params.safe_valve_b_cmd;
-        }
         o.state = rt->out.state;
         o.faults = rt->out.faults;
         o.cycle = (uint32_t)rt->cycles;
@@ -321,13 +439,13 @@ void rt_run(rt_runtime_t *rt) {
             rt->consecutive_overruns = 0;
         }
 
-        /* stop: the duration has passed or a signal came; then ramp, disable */
+        /* stop: the duration has passed or a signal came; then STOP 1 */
         if (!stopping && (*rt->stop_signal || wake_ns >= end_ns)) {
             stop_ns = wake_ns;
             rt->state_at_stop = rt->out.state;
         }
-        if (disable_sent && rt->out.state != SVSDP_STATE_PRESSURIZING && !enabled_state(rt->out.state)) {
-            break;
+        if (stopping && quick_stop_sent && !rt->out.drive_enable) {
+            break; /* disabled, the safe outputs written */
         }
     }
     atomic_store(&rt->finished, 1);

@@ -416,7 +416,7 @@ void rt_slcan_close(rt_slcan_t *s)
 
 void rt_slcan_poll(rt_slcan_t *s, size_t max_bytes, rt_slcan_frame_fn fn, void *user, rt_io_counters_t *c)
 {
-    char buf[256];
+    char buf[4096];
     size_t total = 0;
 
     if (s->fd < 0)
@@ -427,9 +427,7 @@ void rt_slcan_poll(rt_slcan_t *s, size_t max_bytes, rt_slcan_frame_fn fn, void *
         if (r > 0) {
             rt_slcan_rx_feed(&s->rx, buf, (size_t)r, fn, user, c);
             total += (size_t)r;
-            if ((size_t)r < want)
-                break;                     /* drained */
-            continue;
+            continue;                      /* until EAGAIN: a tty hands out its buffer in pieces */
         }
         if (r < 0 && errno == EINTR)
             continue;

@@ -4,8 +4,10 @@
  * every cycle (the bridge decimates), pops commands and setpoints; a status
  * goes out every --status-ms:
  *
- *   status.last_rejection   "echo <id> <kind> <target_m>" of the newest command
- *   status.last_command_id  its id;  status.commands_accepted: commands popped
+ *   status.last_rejection   "echo <id> <kind> <target_m>" of the newest command (a stop
+ *                           command, which comes through the stop word: "echo <id> <kind> stop")
+ *   status.last_command_id  its id;  status.commands_accepted: commands popped and stops taken
+ *   status.commands_rejected: commands the bridge's rate limiter refused
  *   status.rx_frames        setpoints popped;  status.overflow: rt_dds_dropped
  *   telemetry.x_ref_m       setpoints popped (a count);  telemetry.x_m: the newest one
  *
@@ -14,7 +16,7 @@
  * at the end.
  *
  * dds_echo [--domain N] [--config PATH] [--duration S] [--decimation N]
- *          [--status-ms MS] [--ack-timeout S]
+ *          [--status-ms MS] [--ack-timeout S] [--rate-limit HZ]
  *
  * gcc -std=c11 -O2 -Wall -Wextra -Werror -D_GNU_SOURCE -Iruntime/src -Ilib/include \
  *     -Iharness/plant/include -Ibuild/gen runtime/tests/dds_echo.c runtime/src/rt_dds.c \
@@ -46,7 +48,7 @@ static int64_t now_ns(void) {
 static int usage(const char *why) {
     fprintf(stderr,
             "dds_echo: %s\nusage: dds_echo [--domain N] [--config PATH] [--duration S] [--decimation N]\n"
-            "                [--status-ms MS] [--ack-timeout S]\n",
+            "                [--status-ms MS] [--ack-timeout S] [--rate-limit HZ]\n",
             why);
     return 2;
 }
@@ -57,6 +59,7 @@ int main(int argc, char **argv) {
     cfg.dds_enabled = 1;
     cfg.dds_domain_id = 0;
     cfg.telemetry_decimation = 10;
+    cfg.command_rate_limit_hz = 1e6; /* a burst test: every command through */
     double duration_s = 3.0, ack_timeout_s = 2.0;
     long status_ms = 100;
     for (int i = 1; i < argc; i++) {
@@ -78,6 +81,8 @@ int main(int argc, char **argv) {
             cfg.telemetry_decimation = atoi(v);
         } else if (strcmp(a, "--status-ms") == 0) {
             status_ms = atol(v);
+        } else if (strcmp(a, "--rate-limit") == 0) {
+            cfg.command_rate_limit_hz = atof(v);
         } else if (strcmp(a, "--ack-timeout") == 0) {
             ack_timeout_s = atof(v);
         } else {
@@ -120,6 +125,21 @@ int main(int argc, char **argv) {
     clock_gettime(CLOCK_MONOTONIC, &next);
     for (; cycle < cycles && !g_stop; cycle++) {
         const double t_s = (double)(now_ns() - t0) * 1e-9;
+        rt_stops_t stops;
+        rt_dds_take_stops(dds, &stops);
+        for (int k = 0; k < RT_STOPS; k++) {
+            static const int kinds[RT_STOPS] = {RT_COMMAND_DISABLE, RT_COMMAND_QUICK_STOP, RT_COMMAND_STOP,
+                                                RT_COMMAND_HOLD};
+            if (stops.bits & (1u << k)) {
+                st.commands_accepted++;
+                st.last_command_id = stops.id[k];
+                snprintf(st.last_rejection, sizeof st.last_rejection, "echo %u %d stop", (unsigned)stops.id[k],
+                         kinds[k]);
+            }
+        }
+        rt_dds_stats_t bridge;
+        rt_dds_get_stats(dds, &bridge);
+        st.commands_rejected = bridge.commands_rate_limited;
         rt_command_t c;
         while (rt_dds_pop_command(dds, &c)) {
             st.commands_accepted++;

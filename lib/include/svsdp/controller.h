@@ -8,10 +8,25 @@
  *   bound and the valve capacity) -> SCM + W1 -> valve flow-to-command
  *   inversion -> outputs.
  *
- * In DISABLED and FAULT the outputs are the safe ones (zero speed, the safe
- * valve commands), from the very cycle the state is entered. The position
- * integrator is never reset by a mode change. Gains come from svsdp_design
- * (svsdp/design.h).
+ * With the drive disabled (DISABLED, FAULT) the outputs are the safe ones
+ * (drive_enable 0, zero speed, the safe valve commands), from the very cycle
+ * the state is entered; a FAULT reached by a STOP 2 reaction keeps the drive
+ * enabled and holds the position. The position integrator is never reset by
+ * a mode change. Gains come from svsdp_design (svsdp/design.h).
+ *
+ * Limits: MOVE targets outside the software end limits are refused
+ * (TARGET_BEYOND_LIMIT) and a trajectory is planned to rest inside them, so
+ * the axis decelerates before a limit; at ENABLE the reference starts at
+ * the measured position, wherever it is. The speed reference is clamped to
+ * speed_limit_radps (SVSDP_FLAG_SATURATED). Pressure limit (like PLCopen
+ * MC_LimitLoad): the load flow QL is bounded so that a blocked piston brings
+ * the chamber pressure to pressure_limit_Pa with time constant
+ * pressure_limit_time_constant_s and no further: the motion yields before
+ * the relief valves open; while it is bounded the position integrator holds,
+ * the following error is not monitored and SVSDP_FLAG_PRESSURE_LIMITED is
+ * set. Controlled stops (STOPPING) decelerate along the trajectory's fastest
+ * jerk-limited stop: with the trajectory's limits for STOP 2, with
+ * quick_stop_a_mps2 / quick_stop_j_mps3 for STOP 1.
  *
  * Load hold (HOLD state, paper section 9; docs/control.md "Load hold"), by
  * the load-hold valves the drive has (load_hold_concept):
@@ -55,6 +70,11 @@ typedef struct {
     svsdp_real pressurize_period_s;      /* its period, > 0 */
     int load_hold_concept;               /* svsdp_hold_concept_t */
     svsdp_real hold_valve_settle_s;      /* time the PVLH valves need to close or open, > 0 */
+    svsdp_real speed_limit_radps;        /* |wm_ref| limit, > 0 */
+    svsdp_real pressure_limit_Pa;        /* chamber pressure the motion yields at (gauge, below the relief), > 0 */
+    svsdp_real pressure_limit_time_constant_s; /* approach to the limit of a blocked piston, > 0 */
+    svsdp_real quick_stop_a_mps2;        /* STOP 1 deceleration limit, > 0 */
+    svsdp_real quick_stop_j_mps3;        /* STOP 1 jerk limit, > 0 */
 } svsdp_controller_params_t;
 
 /* Which load-hold valves the drive has (configs/plant.yaml load_hold.concept). */
@@ -81,6 +101,10 @@ typedef struct {
     svsdp_real last_x_ref_m;             /* last cycle's reference, for the following error */
     int hold_phase;                      /* svsdp_hold_phase_t */
     svsdp_real hold_timer_s;             /* time in CLOSING or OPENING */
+    svsdp_real last_wm_ref_radps;        /* last cycle's commands, for the monitors */
+    svsdp_real last_q_av_ref_m3ps;
+    int pressure_limited;                /* last cycle: +1 QL bounded by pA, -1 by pB, 0 free */
+    int stop_planned;                    /* stop category the trajectory's stop was planned for, -1 none */
 } svsdp_controller_state_t;
 
 typedef struct {
@@ -88,11 +112,14 @@ typedef struct {
     svsdp_real dt_s;                         /* time since the last step, > 0 */
     svsdp_request_t request;                 /* SVSDP_REQUEST_NONE most cycles */
     svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
-    unsigned external_faults;                /* SVSDP_FAULT_* from the caller (I/O) */
+    unsigned stale;                          /* SVSDP_STALE_*: measurements not (yet) fresh */
+    unsigned drive_status;                   /* SVSDP_DRIVE_*: the drive's enabled and fault bits */
+    unsigned external_faults;                /* SVSDP_FAULT_* from the caller (e.g. overruns) */
 } svsdp_controller_inputs_t;
 
 typedef struct {
     /* actuator commands */
+    int drive_enable;                        /* 1: power stage enabled */
     svsdp_real wm_ref_radps;
     svsdp_real valve_a_cmd, valve_b_cmd;     /* [0, 1] */
     svsdp_real hold_valve_a_cmd, hold_valve_b_cmd; /* PVLH openings, [0, 1]; 1 for other concepts */
@@ -126,7 +153,10 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
 /* One control cycle. Never fails; see the outputs' state, faults, refusal.
  * Every output field is written every cycle. An enabled controller given a
  * non-finite or non-positive dt_s faults (CONTROL_INVALID). RESUME is
- * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running. */
+ * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running.
+ * The monitors (svsdp/supervisor.h) get the drive's speed and status, the
+ * last cycle's speed reference and the piston speed the pump flow implies:
+ * ((K1 + K2 [wm >= 0]) wm - QAV_ref) / Ap. */
 void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
                            const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
 

@@ -54,6 +54,9 @@ typedef struct {
     svsdp_real x_ref_m, v_ref_mps, a_ref_mps2, j_ref_mps3;  /* reference and its derivatives */
     svsdp_real x_m;                  /* measured position */
     svsdp_real dt_s;
+    int pi_hold;                     /* +1: a bound downstream holds QL up, so the PI output may not
+                                        grow; -1: may not shrink; 0: free (anti-windup of a limit
+                                        applied after this block, e.g. the pressure limit) */
 } svsdp_motion_inputs_t;
 
 typedef struct {

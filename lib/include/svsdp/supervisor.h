@@ -1,20 +1,39 @@
 /*
- * svsdp/supervisor.h - the drive's state machine and its monitoring
- * (ros2_control / PLCopen style lifecycle).
+ * svsdp/supervisor.h - the drive's state machine, its monitoring and its
+ * fault reactions (ros2_control / PLCopen style lifecycle, IEC 60204-1
+ * stop categories).
  *
- *   DISABLED --ENABLE--> PRESSURIZING --(lower chamber >= pset)--> READY
+ *   DISABLED --ENABLE (inputs fresh, no fault present)--> PRESSURIZING
+ *   PRESSURIZING --(both chambers >= pset)--> READY
  *   READY --MOVE(target)--> TRACKING --(move finished)--> READY
  *   TRACKING or READY --HOLD--> HOLD --RESUME--> TRACKING (to the interrupted
  *   move's target; at once READY again when there was none)
- *   any --DISABLE--> DISABLED (not out of FAULT)
- *   any enabled state --fault--> FAULT (latched) --RESET_FAULT (conditions gone)--> DISABLED
- *   DISABLED does not latch a fault: ENABLE is refused (FAULT_PRESENT) while one is present
+ *   any --DISABLE--> DISABLED (STOP 0; in FAULT the drive is disabled, the
+ *   fault stays latched)
+ *   READY, TRACKING, HOLD --STOP--> STOPPING (category 2) --(stopped)--> READY
+ *   any enabled state --QUICK_STOP--> STOPPING (category 1) --(stopped)--> DISABLED
+ *   any enabled state --fault--> by the fault's stop category:
+ *     STOP 0: FAULT at once, drive disabled, safe outputs;
+ *     STOP 1: STOPPING (quick-stop deceleration) --> FAULT, drive disabled;
+ *     STOP 2: STOPPING (normal deceleration) --> FAULT holding the position
+ *             with the drive enabled (PLCopen ErrorStop with power on);
+ *     a stronger (lower) category arriving during a stop takes over at once
+ *   FAULT --RESET_FAULT (conditions gone)--> DISABLED (READY when holding)
+ *   DISABLED does not latch a fault: ENABLE is refused (INPUTS_NOT_READY
+ *   while a measurement is stale, FAULT_PRESENT while a condition is there).
+ *
+ * Stop requests are never refused: DISABLE, QUICK_STOP and STOP are accepted
+ * in every state (where there is nothing to stop they change nothing).
  *
  * Every request is answered with a refusal code (SVSDP_REFUSAL_NONE when it
- * was accepted). Monitoring: sensor plausibility (NaN, range, rate), the
- * following error, the pressurizing timeout and faults reported from outside
- * (the runtime's stale inputs). A fault is latched in `faults` (bitwise OR of
- * SVSDP_FAULT_*) and reported in the same cycle. Cost: O(1).
+ * was accepted). Monitoring: the caller's freshness bits, the drive's status
+ * (fault bit, power stage enabled in time), sensor plausibility (NaN, range,
+ * rate), a model-based cross-check of the position against the piston speed
+ * the pump flow implies, the drive's speed against its reference, stuck
+ * (bit-identical) noisy sensors, the following error, the pressurizing
+ * timeout and faults reported from outside (e.g. cycle overruns). A fault is
+ * latched in `faults` (bitwise OR of SVSDP_FAULT_*) and reported in the same
+ * cycle. Cost: O(1).
  */
 #ifndef SVSDP_SUPERVISOR_H
 #define SVSDP_SUPERVISOR_H
@@ -27,27 +46,38 @@ typedef enum {
     SVSDP_STATE_READY = 2,
     SVSDP_STATE_TRACKING = 3,
     SVSDP_STATE_HOLD = 4,
-    SVSDP_STATE_FAULT = 5
+    SVSDP_STATE_FAULT = 5,
+    SVSDP_STATE_STOPPING = 6       /* a controlled stop (category 1 or 2) runs */
 } svsdp_state_t;
+#define SVSDP_STATE_COUNT 7
 
 typedef enum {
     SVSDP_REQUEST_NONE = 0,
     SVSDP_REQUEST_ENABLE = 1,
-    SVSDP_REQUEST_DISABLE = 2,
+    SVSDP_REQUEST_DISABLE = 2,     /* STOP 0: drive disabled at once, safe outputs */
     SVSDP_REQUEST_MOVE = 3,        /* with a target position */
     SVSDP_REQUEST_HOLD = 4,
     SVSDP_REQUEST_RESUME = 5,
-    SVSDP_REQUEST_RESET_FAULT = 6
+    SVSDP_REQUEST_RESET_FAULT = 6,
+    SVSDP_REQUEST_STOP = 7,        /* STOP 2: decelerate, stay enabled holding the position */
+    SVSDP_REQUEST_QUICK_STOP = 8   /* STOP 1: quick-stop deceleration, then disabled */
 } svsdp_request_t;
+#define SVSDP_REQUEST_COUNT 9
+
+/* IEC 60204-1 stop categories (the fault reaction of each fault). */
+typedef enum { SVSDP_STOP_0 = 0, SVSDP_STOP_1 = 1, SVSDP_STOP_2 = 2 } svsdp_stop_category_t;
 
 typedef enum {
     SVSDP_REFUSAL_NONE = 0,            /* accepted (or no request) */
     SVSDP_REFUSAL_NOT_IN_THIS_STATE = 1,
-    SVSDP_REFUSAL_FAULT_PRESENT = 2,   /* reset while a fault condition is still present */
-    SVSDP_REFUSAL_TARGET_INVALID = 3,  /* NaN/inf or outside the allowed range */
+    SVSDP_REFUSAL_FAULT_PRESENT = 2,   /* a fault condition is present now */
+    SVSDP_REFUSAL_TARGET_INVALID = 3,  /* NaN/inf target */
     SVSDP_REFUSAL_UNKNOWN_REQUEST = 4,
-    SVSDP_REFUSAL_IN_FAULT = 5         /* any request but RESET_FAULT while in FAULT */
+    SVSDP_REFUSAL_IN_FAULT = 5,        /* a request other than a stop or RESET_FAULT while in FAULT */
+    SVSDP_REFUSAL_INPUTS_NOT_READY = 6,  /* a measurement has not arrived or is stale */
+    SVSDP_REFUSAL_TARGET_BEYOND_LIMIT = 7 /* outside the software end limits */
 } svsdp_refusal_t;
+#define SVSDP_REFUSAL_COUNT 8
 
 enum {
     SVSDP_FAULT_SENSOR_INVALID = 1,    /* a NaN/inf measurement */
@@ -58,8 +88,39 @@ enum {
     SVSDP_FAULT_PRESSURE_RATE = 32,
     SVSDP_FAULT_FOLLOWING_ERROR = 64,
     SVSDP_FAULT_PRESSURIZE_TIMEOUT = 128,
-    SVSDP_FAULT_EXTERNAL = 256,        /* reported by the caller (e.g. stale input frames) */
-    SVSDP_FAULT_CONTROL_INVALID = 512  /* a control block reported a non-finite value */
+    SVSDP_FAULT_EXTERNAL = 256,        /* reported by the caller (e.g. cycle overruns) */
+    SVSDP_FAULT_CONTROL_INVALID = 512, /* a control block reported a non-finite value */
+    SVSDP_FAULT_STALE_INPUT = 1024,    /* a measurement not refreshed in time (inputs' stale bits) */
+    SVSDP_FAULT_DRIVE_FAULT = 2048,    /* the drive reports a fault (SVSDP_DRIVE_FAULT) */
+    SVSDP_FAULT_DRIVE_NOT_READY = 4096, /* the power stage did not report enabled in time, or dropped out */
+    SVSDP_FAULT_POSITION_FROZEN = 8192, /* the position does not follow the pump flow */
+    SVSDP_FAULT_SPEED_DEVIATION = 16384, /* the drive does not follow its speed reference */
+    SVSDP_FAULT_SENSOR_STUCK = 32768   /* a noisy sensor bit-identical for too long */
+};
+#define SVSDP_FAULT_COUNT 16
+
+/* Faults that leave nothing to control a deceleration with (a measurement
+ * or the drive is gone or wrong): their reaction is always STOP 0. The
+ * number is SENSOR_INVALID | POSITION_RANGE | SPEED_RANGE | POSITION_RATE |
+ * PRESSURE_RATE | CONTROL_INVALID | STALE_INPUT | DRIVE_FAULT |
+ * DRIVE_NOT_READY | POSITION_FROZEN | SPEED_DEVIATION | SENSOR_STUCK
+ * (checked in supervisor.c); a plain number so that bindings read it. */
+#define SVSDP_FAULTS_STOP0_ONLY 65083
+
+/* Bits of the inputs' `stale`: a measurement that has not arrived yet or
+ * was not refreshed within the caller's timeout (its value is the last
+ * good one). */
+enum {
+    SVSDP_STALE_DRIVE = 1,       /* motor speed and drive status */
+    SVSDP_STALE_PRESSURES = 2,   /* chamber pressures */
+    SVSDP_STALE_POSITION = 4     /* position */
+};
+
+/* Bits of the inputs' `drive_status` (the DBC's DriveFeedback.Status bits
+ * 0 and 1 have these values). */
+enum {
+    SVSDP_DRIVE_ENABLED = 1,     /* the power stage reports enabled */
+    SVSDP_DRIVE_FAULT = 2        /* the drive reports a fault */
 };
 
 typedef struct {
@@ -71,7 +132,19 @@ typedef struct {
     svsdp_real following_error_max_m;      /* |x_ref - x| limit when enabled */
     svsdp_real pset_Pa;                    /* PRESSURIZING -> READY threshold */
     svsdp_real pressurize_timeout_s;       /* > 0 */
-    svsdp_real target_min_m, target_max_m; /* allowed MOVE targets */
+    svsdp_real target_min_m, target_max_m; /* software end limits: allowed MOVE targets */
+    svsdp_real drive_enable_timeout_s;     /* > 0: the power stage reports enabled within this time */
+    svsdp_real drive_lag_s;                /* > 0: first-order model of the speed loop */
+    svsdp_real speed_deviation_radps;      /* > 0: |speed - model| allowed ... */
+    svsdp_real speed_deviation_time_s;     /* > 0: ... for at most this long */
+    svsdp_real crosscheck_speed_min_radps; /* > 0: the position cross-check runs above this |speed| */
+    svsdp_real crosscheck_displacement_m;  /* > 0: window: implied displacement compared at a time */
+    svsdp_real crosscheck_ratio_min;       /* (0, 1): measured / implied displacement allowed ... */
+    svsdp_real crosscheck_ratio_max;       /* (1, inf): ... within these bounds */
+    svsdp_real position_stuck_time_s;      /* >= 0: bit-identical position allowed this long (0: off) */
+    svsdp_real pressure_stuck_time_s;      /* >= 0: the same for each pressure (0: off) */
+    unsigned stop1_faults, stop2_faults;   /* SVSDP_FAULT_* reacting with STOP 1 / STOP 2 (disjoint,
+                                              none of SVSDP_FAULTS_STOP0_ONLY); all others STOP 0 */
 } svsdp_supervisor_params_t;
 
 typedef struct {
@@ -80,12 +153,29 @@ typedef struct {
     svsdp_real time_in_state_s;
     svsdp_real last_x_m, last_pA_Pa, last_pB_Pa;
     int have_last;               /* the rate checks need one earlier sample */
+    int stop_category;           /* STOPPING: of the stop; FAULT: of the reaction (svsdp_stop_category_t) */
+    int stop_for_fault;          /* STOPPING: 1 when a fault reaction, 0 when a request */
+    int fault_holding;           /* FAULT with the drive enabled, holding (a STOP 2 reaction) */
+    /* monitors */
+    svsdp_real drive_wait_s;     /* time enabled without the power stage reporting enabled */
+    int drive_was_ready;         /* it has reported enabled since the drive was enabled */
+    svsdp_real wm_model_radps;   /* the speed the drive model expects */
+    svsdp_real deviation_s;      /* how long |speed - model| has exceeded the tolerance */
+    int window_open;             /* position cross-check window */
+    svsdp_real window_x0_m, window_implied_m;
+    svsdp_real stuck_s[3];       /* how long x, pA, pB have been bit-identical */
 } svsdp_supervisor_state_t;
 
 typedef struct {
     svsdp_real x_m, pA_Pa, pB_Pa, wm_radps;  /* measurements */
+    unsigned stale;              /* SVSDP_STALE_* */
+    unsigned drive_status;       /* SVSDP_DRIVE_* */
+    svsdp_real wm_ref_radps;     /* the speed reference the drive got last cycle */
+    svsdp_real pump_velocity_mps; /* the piston speed the pump flow implies */
     svsdp_real following_error_m;
+    int following_suspended;     /* the pressure limit holds the motion back */
     int move_finished;           /* the trajectory is at rest at its target */
+    int stopped;                 /* STOPPING: the stop trajectory is at rest */
     unsigned external_faults;    /* SVSDP_FAULT_* bits from the caller */
     unsigned control_faults;     /* SVSDP_FAULT_CONTROL_INVALID from the blocks */
     svsdp_real dt_s;
@@ -94,23 +184,35 @@ typedef struct {
 /* SVSDP_OK, SVSDP_E_NULL or SVSDP_E_PARAM; starts DISABLED, no faults. */
 int svsdp_supervisor_init(const svsdp_supervisor_params_t *params, svsdp_supervisor_state_t *state);
 
-/* Which fault conditions the measurements show now (not latched). */
+/* Which fault conditions the measurements show now (not latched),
+ * including this cycle's sample in the monitors' windows and timers. */
 unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *params, const svsdp_supervisor_state_t *state,
                                 const svsdp_supervisor_inputs_t *in);
 
-/* Apply a request (target only for MOVE) against the current state and
- * `present` (the conditions svsdp_supervisor_check reported this cycle).
- * Returns the refusal code; on SVSDP_REFUSAL_NONE the state has changed. */
+/* Apply a request (target only for MOVE) against the current state, the
+ * inputs' stale bits and `present` (the conditions svsdp_supervisor_check
+ * reported this cycle). Returns the refusal code; on SVSDP_REFUSAL_NONE the
+ * state may have changed. */
 svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *params, svsdp_supervisor_state_t *state,
-                                         svsdp_request_t request, svsdp_real target_m, unsigned present);
+                                         svsdp_request_t request, svsdp_real target_m, unsigned stale,
+                                         unsigned present);
 
-/* Monitoring and automatic transitions for one cycle; `present` as above.
- * Returns the state after the cycle. */
+/* Monitoring memory, fault reactions and automatic transitions for one
+ * cycle; `present` as above. Returns the state after the cycle. */
 svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *params, svsdp_supervisor_state_t *state,
                                     const svsdp_supervisor_inputs_t *in, unsigned present);
 
-/* Name of a state, a request, a refusal (for logs); "?" when unknown. */
+/* The stop category of the faults in `faults` (the strongest: the lowest). */
+svsdp_stop_category_t svsdp_supervisor_reaction(const svsdp_supervisor_params_t *params, unsigned faults);
+
+/* 1 when the drive's power stage is to be enabled in this state. */
+int svsdp_supervisor_drive_enabled(const svsdp_supervisor_state_t *state);
+
+/* Names for logs and status ("?" when unknown): a state, a request (as the
+ * configs spell them: "enable", ...), a refusal, a fault bit index 0..15. */
 const char *svsdp_state_name(int state);
+const char *svsdp_request_name(int request);
 const char *svsdp_refusal_name(int refusal);
+const char *svsdp_fault_name(int bit);
 
 #endif /* SVSDP_SUPERVISOR_H */

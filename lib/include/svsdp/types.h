@@ -58,7 +58,8 @@ enum {
     SVSDP_FLAG_INPUT_INVALID = 1, /* a NaN/inf input: last output held */
     SVSDP_FLAG_SATURATED = 2,     /* the output was clamped */
     SVSDP_FLAG_RATE_LIMITED = 4,  /* the output rate was limited */
-    SVSDP_FLAG_INFEASIBLE = 8     /* a request could not be met (e.g. valve flow < 0) */
+    SVSDP_FLAG_INFEASIBLE = 8,    /* a request could not be met (e.g. valve flow < 0) */
+    SVSDP_FLAG_PRESSURE_LIMITED = 16 /* the motion yields to the chamber pressure limit */
 };
 
 /* Nonzero when v is finite (not NaN, not inf); type-generic C99 isfinite. */
