@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv libcmocka-dev \
 	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind \
-	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng
+	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng clang libclang-rt-14-dev
 
 # The C99 control library: strict warnings, a double and a float build.
 CC ?= gcc
@@ -46,7 +46,7 @@ RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
 RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
 	-Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime runtime-test test run bench clean
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime runtime-test test run bench clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
@@ -189,7 +189,49 @@ $(BUILD)/tests/dds_echo: runtime/tests/dds_echo.c $(BUILD)/obj/runtime/rt_dds.o 
 runtime-test: $(RUNTIME_TEST_BINS)
 	@set -e; for t in $(RUNTIME_TEST_BINS); do echo "== $$t"; $$t; done
 
-test: all lib-test runtime-test $(RUNTIME_TEST_TOOLS)
+# libFuzzer targets (clang): the SLCAN parser, stream assembly and CAN
+# frame decoding; the command and setpoint checks; the configuration loader.
+# `make fuzz` runs each FUZZ_SECONDS, `make test` FUZZ_SMOKE_SECONDS; the
+# corpora grow in build/fuzz/corpus/ from runtime/fuzz/seeds/ (and the
+# project's configs for the loader); crashes land in build/fuzz/crashes/.
+FUZZ_TARGETS := slcan commands config
+FUZZ_SECONDS ?= 60
+FUZZ_SMOKE_SECONDS ?= 3
+FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+	-D_GNU_SOURCE -Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
+FUZZ_BINS := $(foreach t,$(FUZZ_TARGETS),$(BUILD)/fuzz/fuzz_$(t))
+
+$(BUILD)/fuzz/fuzz_slcan: runtime/fuzz/fuzz_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c \
+		$(GEN)/svsdp_dbc.c $(RUNTIME_HDR) | deps-apt
+	@mkdir -p $(dir $@)
+	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lm -o $@
+
+$(BUILD)/fuzz/fuzz_commands: runtime/fuzz/fuzz_commands.c runtime/src/rt_commands.c lib/src/supervisor.c \
+		$(RUNTIME_HDR) $(LIB_HDR) $(GEN)/svsdp.h | deps-apt
+	@mkdir -p $(dir $@)
+	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lm -o $@
+
+$(BUILD)/fuzz/fuzz_config: runtime/fuzz/fuzz_config.c runtime/src/rt_config.c $(LIB_SRC) $(RUNTIME_HDR) \
+		$(LIB_HDR) $(PLANT_LIB) | deps-apt
+	@mkdir -p $(dir $@)
+	clang $(FUZZ_FLAGS) $(filter %.c,$^) $(PLANT_LIB) -lcyaml -lstdc++ -lm -o $@
+
+# the corpora: the seeds, and the configs with their selector byte (fuzz_config.c)
+$(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) configs/runtime.yaml configs/plant.yaml configs/controller.yaml
+	@for t in $(FUZZ_TARGETS); do mkdir -p $(BUILD)/fuzz/corpus/$$t; done
+	@for t in slcan commands; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
+	@i=0; for f in runtime plant controller; do \
+	  { printf "\\$$(printf '%03o' $$i)"; cat configs/$$f.yaml; } > $(BUILD)/fuzz/corpus/config/seed-$$f.yaml; \
+	  i=$$((i + 1)); done
+	@touch $@
+
+fuzz: all $(FUZZ_BINS) $(BUILD)/fuzz/.corpus
+	@set -e; for t in $(FUZZ_TARGETS); do runtime/fuzz/run $(BUILD) $$t $(FUZZ_SECONDS); done
+
+fuzz-smoke: $(FUZZ_BINS) $(BUILD)/fuzz/.corpus $(BUILD)/gen/svsdp_dbc.h
+	@set -e; for t in $(FUZZ_TARGETS); do runtime/fuzz/run $(BUILD) $$t $(FUZZ_SMOKE_SECONDS); done
+
+test: all lib-test runtime-test $(RUNTIME_TEST_TOOLS) fuzz-smoke
 	$(VENV)/bin/pytest
 
 # The main job: the cyclic runtime in real time with the simulated plant on

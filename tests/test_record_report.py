@@ -164,12 +164,12 @@ def test_report_recomputes_the_runtime_summary(recorded_run):
     lg = written["log"]
     assert lg["telemetry_decimation"] == 1 and lg["final_status"] and lg["runtime_end_in_log"]
     assert lg["missing_samples"] == lg["first_cycle"]                  # only the start, before discovery
-    # the stop ramp is in the log and its error is far above the runtime's figure: leaving
-    # it out is what makes the figure agree
-    assert written["log"]["stop_ramp_samples"] > 100
+    # the stop at exit (QUICK_STOP: STOPPING, then the safe outputs) is in the log and
+    # marked; it decelerates under control, within the following-error window
+    assert written["log"]["stop_ramp_samples"] > 20
     _channels, messages = _read(recorded_run["mcap"])
-    naive = max(abs(m["x_ref_m"] - m["x_m"]) for _t, m in messages["/svsdp/telemetry"] if 2 <= m["state"] <= 4)
-    assert naive > 5 * rt["max_abs_tracking_error_m"]
+    stopping = [abs(m["x_ref_m"] - m["x_m"]) for _t, m in messages["/svsdp/telemetry"] if m["state"] == 6]
+    assert stopping and max(stopping) < 0.01
     for name in ("fig9-tracking.png", "fig7-level.png", "drive.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20000, name

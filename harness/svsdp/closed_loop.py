@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from . import energy
-from .controller import HOLD_PHASES, STATES, Controller, fault_names
+from .controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, STATES, Controller, fault_names
 from .cstruct import dtype_of, to_record
 from ._plant_cffi import ffi as plant_ffi
 from .plant import OUTPUT_DTYPE, Plant
@@ -73,7 +73,12 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, pr
             meas = plant.state.out
             request = sequencer.next_request(t_s, state)
             name, target = request if request else ("none", math.nan)
-            out = controller.step(meas.x_m, meas.pA_Pa, meas.pB_Pa, meas.wm_radps, period, name, target)
+            # the simulated drive: its power stage follows the enable at once,
+            # and it reports its torque or acceleration limit (DriveFeedback.Status)
+            drive_status = ((DRIVE_ENABLED if controller.outputs.drive_enable else 0)
+                            | (DRIVE_LIMIT if meas.drive_limited else 0))
+            out = controller.step(meas.x_m, meas.pA_Pa, meas.pB_Pa, meas.wm_radps, period, name, target,
+                                  drive_status=drive_status)
             if request:
                 requests.append({"t_s": t_s, "request": name, "target_m": target})
             if request and out.refusal != 0:
@@ -82,8 +87,8 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, pr
             # one row per cycle: the measurement and what the controller made of it
             plant_log[k] = to_record(plant_ffi, meas, OUTPUT_DTYPE)
             ctrl_log[k] = to_record(controller.ffi, out, ctrl_dtype)
-            plant.advance(out.wm_ref_radps, out.valve_a_cmd, out.valve_b_cmd, float(load[k]), substeps,
-                          out.hold_valve_a_cmd, out.hold_valve_b_cmd)
+            plant.advance(out.wm_ref_radps if out.drive_enable else 0.0, out.valve_a_cmd, out.valve_b_cmd,
+                          float(load[k]), substeps, out.hold_valve_a_cmd, out.hold_valve_b_cmd)
     wall = time.perf_counter() - start
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(plant.state.cavitation_events), "refusals": refusals,

@@ -60,6 +60,7 @@ MODEL = {
     "polytropic_index": "fluid.polytropic_index", "atmospheric_pressure_Pa": "fluid.atmospheric_pressure",
     "tank_pressure_Pa": "fluid.tank_pressure", "p1_displacement_m3prad": "pumps.p1_displacement",
     "p2_displacement_m3prad": "pumps.p2_displacement", "p3_displacement_m3prad": "pumps.p3_displacement",
+    "p1_leakage_m3psPa": "pumps.p1_leakage", "p2_leakage_m3psPa": "pumps.p2_leakage",
     "valve_flow_coefficient": "valve.flow_coefficient", "valve_natural_frequency_radps": "valve.natural_frequency",
     "valve_damping": "valve.damping", "drive_natural_frequency_radps": "drive.natural_frequency",
     "drive_damping": "drive.damping", "drive_speed_limit_radps": "drive.speed_limit",
@@ -83,6 +84,7 @@ REFUSALS = _names(_lib.SVSDP_REFUSAL_COUNT, _lib.svsdp_refusal_name)
 FAULTS = _names(_lib.SVSDP_FAULT_COUNT, _lib.svsdp_fault_name)
 STOP0_ONLY = _lib.SVSDP_FAULTS_STOP0_ONLY
 DRIVE_ENABLED = _lib.SVSDP_DRIVE_ENABLED
+DRIVE_LIMIT = _lib.SVSDP_DRIVE_LIMIT
 # controller.yaml fault_reaction.<fault> -> stop category 0, 1 or 2
 FAULT_REACTIONS = {f"fault_reaction.{name.lower()}": name for name in FAULTS}
 
@@ -136,6 +138,13 @@ class Controller:
         for key, (_unit, field) in TARGETS.items():
             setattr(targets, field, controller_values[key])
         targets.stop1_faults, targets.stop2_faults = reaction_masks(controller_values)
+        relief = plant_params.get("relief_valves.setting", math.inf)
+        if not controller_values["limits.pressure_limit"] < min(relief, controller_values["supervisor.pressure_max"]):
+            raise config.ConfigError("controller.yaml", "limits.pressure_limit",
+                                     f"value {controller_values['limits.pressure_limit']:g} Pa: expected below "
+                                     f"relief_valves.setting {relief:g} Pa of the plant and supervisor.pressure_max "
+                                     f"{controller_values['supervisor.pressure_max']:g} Pa (the motion must yield "
+                                     "before a relief valve opens)")
         self.model, self.targets = model, targets
         self.params = ffi.new("svsdp_controller_params_t *")
         self.report_c = ffi.new("svsdp_design_report_t *")

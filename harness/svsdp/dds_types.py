@@ -103,3 +103,8 @@ class Command(IdlStruct, typename="svsdp::Command"):
 class Setpoint(IdlStruct, typename="svsdp::Setpoint"):
     seq: types.uint64
     x_m: types.float64
+
+
+# integer fields whose values are an enum's (on the wire a plain long, so
+# that any value reaches the runtime): (struct, field) -> enum
+ENUM_VALUED = {("Command", "kind"): CommandKind}

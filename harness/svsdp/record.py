@@ -15,8 +15,10 @@ fields of svsdp/dds_types.py: integer, number, string, boolean):
 log_time is the time the sample was taken from the reader (CAN: python-can's
 receive timestamp), publish_time the writer's source timestamp. Non-finite
 numbers (a NaN target of a non-MOVE_TO command) are written as null: JSON has
-no NaN and Foxglove's JSON parser rejects it. The enum CommandKind is an
-integer with its names as oneOf constants, and `kind_name` holds the name.
+no NaN and Foxglove's JSON parser rejects it. Command.kind is an integer
+(any value: the runtime rejects unknown ones) whose CommandKind names are
+listed as anyOf constants, and `kind_name` holds the name ("?" when it is
+none of them).
 
 The readers are made before the runtime is seen, but the runtime does not
 wait for readers: telemetry published before discovery has matched (the
@@ -55,13 +57,20 @@ _TAKE_BATCH = 512
 
 # ---- schemas and messages -------------------------------------------------
 
-def _field_kind(hint) -> tuple[str, dict]:
-    """JSON-schema type of an IdlStruct field hint, and extra schema keys."""
+def _enum_schema(enum) -> dict:
+    return {"anyOf": [{"title": m.name, "const": int(m.value)} for m in enum] + [{"type": "integer"}],
+            "description": f"enum {enum.__name__}"}
+
+
+def _field_kind(hint, enum=None) -> tuple[str, dict]:
+    """JSON-schema type of an IdlStruct field hint, and extra schema keys;
+    enum: the enum an integer field's values belong to."""
     from cyclonedds.idl import IdlEnum
 
     if isinstance(hint, type) and issubclass(hint, IdlEnum):
-        return "integer", {"oneOf": [{"title": m.name, "const": int(m.value)} for m in hint],
-                           "description": f"enum {hint.__name__}"}
+        return "integer", _enum_schema(hint)
+    if enum is not None:
+        return "integer", _enum_schema(enum)
     base, extra = hint, {}
     if typing.get_origin(hint) is typing.Annotated:
         base, *meta = typing.get_args(hint)
@@ -84,21 +93,33 @@ def _field_kind(hint) -> tuple[str, dict]:
     raise TypeError(f"no JSON-schema type for the IDL field type {hint!r}")
 
 
+def _enum_of(cls, name: str, hint):
+    """The enum of field `name` (an IdlEnum field, or an integer one listed
+    in dds_types.ENUM_VALUED), or None."""
+    from cyclonedds.idl import IdlEnum
+
+    from .dds_types import ENUM_VALUED
+
+    if isinstance(hint, type) and issubclass(hint, IdlEnum):
+        return hint
+    return ENUM_VALUED.get((cls.__name__, name))
+
+
 def idl_fields(cls) -> list[tuple[str, str, dict]]:
     """(name, JSON type, extra schema keys) of an IdlStruct's fields, in IDL order."""
     hints = typing.get_type_hints(cls, include_extras=True)
     out = []
     for f in dataclasses.fields(cls):
-        kind, extra = _field_kind(hints[f.name])
+        kind, extra = _field_kind(hints[f.name], _enum_of(cls, f.name, hints[f.name]))
         out.append((f.name, kind, extra))
     return out
 
 
-def _enum_fields(cls) -> list[str]:
-    from cyclonedds.idl import IdlEnum
+def _enum_fields(cls) -> dict:
+    """{field name: enum} of the enum-valued fields."""
     hints = typing.get_type_hints(cls, include_extras=True)
-    return [f.name for f in dataclasses.fields(cls)
-            if isinstance(hints[f.name], type) and issubclass(hints[f.name], IdlEnum)]
+    found = {f.name: _enum_of(cls, f.name, hints[f.name]) for f in dataclasses.fields(cls)}
+    return {name: enum for name, enum in found.items() if enum is not None}
 
 
 def json_schema(cls, title: str) -> dict:
@@ -107,7 +128,7 @@ def json_schema(cls, title: str) -> dict:
     props: dict[str, dict] = {}
     for name, kind, extra in idl_fields(cls):
         props[name] = {"type": kind, **extra}
-        if "oneOf" in extra:
+        if "anyOf" in extra:
             props[name + "_name"] = {"type": "string", "description": f"name of {name}"}
     return {"title": title, "type": "object", "properties": props}
 
@@ -123,15 +144,17 @@ class _Encoder:
 
     def __init__(self, cls):
         self.names = [f.name for f in dataclasses.fields(cls)]
-        self.enums = set(_enum_fields(cls))
+        self.enums = _enum_fields(cls)
 
     def message(self, sample) -> dict:
         msg: dict[str, Any] = {}
         for name in self.names:
             v = getattr(sample, name)
             if name in self.enums:
-                msg[name] = int(v.value) if hasattr(v, "value") else int(v)
-                msg[name + "_name"] = getattr(v, "name", str(v))
+                value = int(v.value) if hasattr(v, "value") else int(v)
+                known = {int(m.value): m.name for m in self.enums[name]}
+                msg[name] = value
+                msg[name + "_name"] = known.get(value, "?")
             else:
                 msg[name] = _json_value(v)
         return msg

@@ -27,8 +27,9 @@ accumulates over every cycle while telemetry comes every
 dds.telemetry_decimation-th cycle: the figures are exact only at decimation
 1 with no sample lost (`log` in the summary says what was lost). The stop
 ramp is not marked in the telemetry; it is found as the trailing samples
-whose valve commands are the safe ones the runtime writes while it stops
-(those of the last sample), at most stop_ramp_s + 2 periods long, and only
+STOPPING (the QUICK_STOP at exit) or with the safe valve commands of the
+disabled drive (those of the last sample), at most stop_ramp_s (the
+runtime's cycle.stop_time) + 2 periods long, and only
 when the log has the runtime's end (the final status, or a last state
 DISABLED or FAULT). A log cut off (recorder killed) is read up to the cut. For a simulate log: the harness summary's keys that
 the log allows (closed_loop.summary; `not_in_log` lists the others).
@@ -257,7 +258,7 @@ def stop_ramp_mask(tel: dict, runtime_ended: bool, stop_ramp_s: float, period_s:
         return mask
     va, vb = tel["valve_a_cmd"], tel["valve_b_cmd"]
     safe_a, safe_b = va[-1], vb[-1]
-    same = (va == safe_a) & (vb == safe_b)
+    same = ((va == safe_a) & (vb == safe_b)) | (tel["state"] == STATES.index("STOPPING"))
     k = n
     while k > 0 and same[k - 1]:
         k -= 1

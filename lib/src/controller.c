@@ -50,6 +50,11 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
             return SVSDP_E_PARAM;
         }
     }
+    if (!svsdp_finite(p->p1_leakage_m3psPa) || p->p1_leakage_m3psPa < SVSDP_R(0.0) ||
+        !svsdp_finite(p->p2_leakage_m3psPa) || p->p2_leakage_m3psPa < SVSDP_R(0.0) ||
+        !svsdp_finite(p->tank_pressure_Pa)) {
+        return SVSDP_E_PARAM;
+    }
     s->hold_phase = SVSDP_HOLD_PHASE_OFF;
     s->hold_timer_s = SVSDP_R(0.0);
     svsdp_scm_init(&s->scm);
@@ -221,10 +226,21 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.stale = in->stale;
     sup.drive_status = in->drive_status;
     sup.wm_ref_radps = s->last_wm_ref_radps;
-    /* the piston speed the pumps imply: P1 (and P2 when w >= 0) into A, less valve A */
-    const svsdp_real k_a = dec->p1_displacement_m3prad + (in->wm_radps >= SVSDP_R(0.0) ? dec->p2_displacement_m3prad
-                                                                                      : SVSDP_R(0.0));
-    sup.pump_velocity_mps = (k_a * in->wm_radps - s->last_q_av_ref_m3ps) / dec->area_a_m2;
+    /* the piston speed the pumps imply: P1 (and P2 when w >= 0) into A, less
+     * their leakage and valve A; and how much of it compresses the oil in A instead (summed
+     * over the cross-check's window: V_A / beta times the pressure change) */
+    const int p2_delivers = in->wm_radps >= SVSDP_R(0.0);
+    const svsdp_real k_a = dec->p1_displacement_m3prad + (p2_delivers ? dec->p2_displacement_m3prad : SVSDP_R(0.0));
+    const svsdp_real leak_a = p->p1_leakage_m3psPa + (p2_delivers ? p->p2_leakage_m3psPa : SVSDP_R(0.0));
+    sup.pump_velocity_mps =
+        (k_a * in->wm_radps - leak_a * (in->pA_Pa - p->tank_pressure_Pa) - s->last_q_av_ref_m3ps) / dec->area_a_m2;
+    sup.compression_velocity_mps = SVSDP_R(0.0);
+    if (s->supervisor.have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
+        svsdp_w2_t ga;
+        svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &ga);
+        sup.compression_velocity_mps = ga.volume_a_m3 / p->motion.bulk_modulus_Pa *
+                                       (in->pA_Pa - s->supervisor.last_pA_Pa) / in->dt_s / dec->area_a_m2;
+    }
     sup.following_error_m = s->last_x_ref_m - in->x_m;
     sup.following_suspended = s->pressure_limited != 0;
     sup.move_finished = 0;

@@ -42,6 +42,10 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
             return SVSDP_E_PARAM;
         }
     }
+    if (!svsdp_finite(m->p1_leakage_m3psPa) || m->p1_leakage_m3psPa < SVSDP_R(0.0) ||
+        !svsdp_finite(m->p2_leakage_m3psPa) || m->p2_leakage_m3psPa < SVSDP_R(0.0)) {
+        return SVSDP_E_PARAM;
+    }
     if (!(m->rod_diameter_m < m->piston_diameter_m) || m->load_hold_concept < SVSDP_HOLD_NONE ||
         m->load_hold_concept > SVSDP_HOLD_PVLH || !svsdp_finite(m->viscous_friction_Nspm) ||
         !svsdp_finite(m->coulomb_friction_N) || !svsdp_finite(t->end_margin_m) ||
@@ -174,6 +178,9 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     /* five time constants: the PVLH valves are within 1 % of their end */
     p->hold_valve_settle_s = SVSDP_R(5.0) * m->hold_valve_time_constant_s;
     p->speed_limit_radps = m->drive_speed_limit_radps;
+    p->p1_leakage_m3psPa = m->p1_leakage_m3psPa;
+    p->p2_leakage_m3psPa = m->p2_leakage_m3psPa;
+    p->tank_pressure_Pa = m->tank_pressure_Pa;
     p->pressure_limit_Pa = t->pressure_limit_Pa;
     p->pressure_limit_time_constant_s = t->pressure_limit_time_constant_s;
     p->quick_stop_a_mps2 = t->quick_stop_a_mps2;

@@ -32,7 +32,7 @@ static void reset_monitors(svsdp_supervisor_state_t *s) {
     s->wm_model_radps = SVSDP_R(0.0);
     s->deviation_s = SVSDP_R(0.0);
     s->window_open = 0;
-    s->window_x0_m = s->window_implied_m = SVSDP_R(0.0);
+    s->window_x0_m = s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
 }
 
 int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s) {
@@ -129,7 +129,8 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
     const int running = s->drive_was_ready && drive_fresh && svsdp_finite(in->wm_ref_radps);
     if (running) {
         const svsdp_real deviation = svsdp_fabs(in->wm_radps - s->wm_model_radps);
-        s->deviation_s = deviation > p->speed_deviation_radps ? s->deviation_s + dt : SVSDP_R(0.0);
+        const int limited = (in->drive_status & SVSDP_DRIVE_LIMIT) != 0u;
+        s->deviation_s = deviation > p->speed_deviation_radps && !limited ? s->deviation_s + dt : SVSDP_R(0.0);
         if (s->deviation_s > p->speed_deviation_time_s) {
             f |= SVSDP_FAULT_SPEED_DEVIATION;
         }
@@ -139,23 +140,29 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
     }
 
     /* the position against the displacement the pump flow implies: over a
-     * window of crosscheck_displacement of implied travel, the measured
-     * travel must be within the ratio bounds of it */
+     * window of crosscheck_displacement of pump travel, the measured travel
+     * must be within the ratio bounds of the implied one (pump less
+     * compression); a window in which the flow mostly compresses the oil
+     * (a blocked piston, an obstacle) tells nothing and is skipped */
     if (running && (in->stale & SVSDP_STALE_POSITION) == 0u && svsdp_finite(in->x_m) &&
-        svsdp_finite(in->pump_velocity_mps) && svsdp_fabs(in->wm_radps) >= p->crosscheck_speed_min_radps) {
+        svsdp_finite(in->pump_velocity_mps) && svsdp_finite(in->compression_velocity_mps) &&
+        svsdp_fabs(in->wm_radps) >= p->crosscheck_speed_min_radps) {
         if (!s->window_open) {
             s->window_open = 1;
             s->window_x0_m = in->x_m;
-            s->window_implied_m = SVSDP_R(0.0);
-        } else if (svsdp_fabs(s->window_implied_m) >= p->crosscheck_displacement_m) {
-            const svsdp_real ratio = (in->x_m - s->window_x0_m) / s->window_implied_m;
-            if (!(ratio >= p->crosscheck_ratio_min && ratio <= p->crosscheck_ratio_max)) {
+            s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
+        } else if (svsdp_fabs(s->window_pump_m) >= p->crosscheck_displacement_m) {
+            const svsdp_real implied = s->window_pump_m - s->window_compression_m;
+            const int conclusive = svsdp_fabs(s->window_compression_m) <= SVSDP_R(0.5) * svsdp_fabs(s->window_pump_m);
+            const svsdp_real ratio = (in->x_m - s->window_x0_m) / implied;
+            if (conclusive && !(ratio >= p->crosscheck_ratio_min && ratio <= p->crosscheck_ratio_max)) {
                 f |= SVSDP_FAULT_POSITION_FROZEN;
             }
             s->window_x0_m = in->x_m;
-            s->window_implied_m = SVSDP_R(0.0);
+            s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
         }
-        s->window_implied_m += in->pump_velocity_mps * dt;
+        s->window_pump_m += in->pump_velocity_mps * dt;
+        s->window_compression_m += in->compression_velocity_mps * dt;
     } else {
         s->window_open = 0;
     }

@@ -1409,6 +1409,8 @@ static void fill_model(svsdp_design_model_t *m, const svsdp_plant_params_t *p, c
     m->p1_displacement_m3prad = (svsdp_real)p->p1_displacement_m3prad;
     m->p2_displacement_m3prad = (svsdp_real)p->p2_displacement_m3prad;
     m->p3_displacement_m3prad = (svsdp_real)p->p3_displacement_m3prad;
+    m->p1_leakage_m3psPa = (svsdp_real)p->p1_leakage_m3psPa;
+    m->p2_leakage_m3psPa = (svsdp_real)p->p2_leakage_m3psPa;
     m->valve_flow_coefficient = (svsdp_real)p->valve_flow_coefficient;
     for (int i = 0; i < SVSDP_VALVE_TABLE_POINTS; ++i) {
         m->valve_opening_at_command[i] = (svsdp_real)p->valve_opening_at_command[i];

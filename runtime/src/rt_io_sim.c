@@ -59,7 +59,10 @@ static void sim_read(void *ctx, int64_t now_ns, rt_inputs_t *in) {
     in->pB_Pa = s->state.out.pB_Pa;
     in->wm_radps = s->state.out.wm_radps;
     in->torque_Nm = s->state.out.motor_torque_Nm;
-    in->drive_status = s->enabled ? (unsigned)SVSDP_DRIVE_ENABLED : 0u;
+    /* the simulated drive: the power stage follows the enable at once; it
+     * reports its torque or acceleration limit as a real one does */
+    in->drive_status = (s->enabled ? (unsigned)SVSDP_DRIVE_ENABLED : 0u) |
+                       (s->state.out.drive_limited ? (unsigned)SVSDP_DRIVE_LIMIT : 0u);
     in->stale = 0u;
 }
 

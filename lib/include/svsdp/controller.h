@@ -75,6 +75,8 @@ typedef struct {
     svsdp_real pressure_limit_time_constant_s; /* approach to the limit of a blocked piston, > 0 */
     svsdp_real quick_stop_a_mps2;        /* STOP 1 deceleration limit, > 0 */
     svsdp_real quick_stop_j_mps3;        /* STOP 1 jerk limit, > 0 */
+    svsdp_real p1_leakage_m3psPa, p2_leakage_m3psPa; /* pump leakage to tank, >= 0 (cross-check flow model) */
+    svsdp_real tank_pressure_Pa;         /* gauge */
 } svsdp_controller_params_t;
 
 /* Which load-hold valves the drive has (configs/plant.yaml load_hold.concept). */
@@ -155,8 +157,9 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
  * non-finite or non-positive dt_s faults (CONTROL_INVALID). RESUME is
  * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running.
  * The monitors (svsdp/supervisor.h) get the drive's speed and status, the
- * last cycle's speed reference and the piston speed the pump flow implies:
- * ((K1 + K2 [wm >= 0]) wm - QAV_ref) / Ap. */
+ * last cycle's speed reference and the piston speed the pump flow implies,
+ * ((K1 + K2 [wm >= 0]) wm - (L1 + L2 [wm >= 0]) (pA - pT) - QAV_ref) / Ap,
+ * with the part of it that compresses the oil, V_A/beta dpA/dt / Ap. */
 void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
                            const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
 

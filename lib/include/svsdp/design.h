@@ -30,6 +30,7 @@ typedef struct {
     svsdp_real bulk_modulus_oil_Pa, air_fraction, polytropic_index, atmospheric_pressure_Pa;
     svsdp_real tank_pressure_Pa;
     svsdp_real p1_displacement_m3prad, p2_displacement_m3prad, p3_displacement_m3prad;
+    svsdp_real p1_leakage_m3psPa, p2_leakage_m3psPa;  /* to tank, >= 0 (the position cross-check's flow model) */
     svsdp_real valve_flow_coefficient;                    /* m^3/(s Pa^0.5) */
     svsdp_real valve_opening_at_command[SVSDP_VALVE_TABLE_POINTS];
     svsdp_real valve_natural_frequency_radps, valve_damping;

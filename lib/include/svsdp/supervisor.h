@@ -29,7 +29,9 @@
  * was accepted). Monitoring: the caller's freshness bits, the drive's status
  * (fault bit, power stage enabled in time), sensor plausibility (NaN, range,
  * rate), a model-based cross-check of the position against the piston speed
- * the pump flow implies, the drive's speed against its reference, stuck
+ * the pump flow implies (over windows in which the flow moves the piston
+ * rather than compresses the oil), the drive's speed against its reference (not while
+ * the drive reports a limit active: then it cannot follow by design), stuck
  * (bit-identical) noisy sensors, the following error, the pressurizing
  * timeout and faults reported from outside (e.g. cycle overruns). A fault is
  * latched in `faults` (bitwise OR of SVSDP_FAULT_*) and reported in the same
@@ -117,10 +119,11 @@ enum {
 };
 
 /* Bits of the inputs' `drive_status` (the DBC's DriveFeedback.Status bits
- * 0 and 1 have these values). */
+ * 0 to 2 have these values). */
 enum {
     SVSDP_DRIVE_ENABLED = 1,     /* the power stage reports enabled */
-    SVSDP_DRIVE_FAULT = 2        /* the drive reports a fault */
+    SVSDP_DRIVE_FAULT = 2,       /* the drive reports a fault */
+    SVSDP_DRIVE_LIMIT = 4        /* a torque or acceleration limit is active: its speed may lag */
 };
 
 typedef struct {
@@ -162,7 +165,7 @@ typedef struct {
     svsdp_real wm_model_radps;   /* the speed the drive model expects */
     svsdp_real deviation_s;      /* how long |speed - model| has exceeded the tolerance */
     int window_open;             /* position cross-check window */
-    svsdp_real window_x0_m, window_implied_m;
+    svsdp_real window_x0_m, window_pump_m, window_compression_m;
     svsdp_real stuck_s[3];       /* how long x, pA, pB have been bit-identical */
 } svsdp_supervisor_state_t;
 
@@ -171,7 +174,8 @@ typedef struct {
     unsigned stale;              /* SVSDP_STALE_* */
     unsigned drive_status;       /* SVSDP_DRIVE_* */
     svsdp_real wm_ref_radps;     /* the speed reference the drive got last cycle */
-    svsdp_real pump_velocity_mps; /* the piston speed the pump flow implies */
+    svsdp_real pump_velocity_mps; /* the piston speed the flow into A implies (pumps less valve A) ... */
+    svsdp_real compression_velocity_mps; /* ... of which this much compresses the oil instead (V_A/beta dpA/dt / Ap) */
     svsdp_real following_error_m;
     int following_suspended;     /* the pressure limit holds the motion back */
     int move_finished;           /* the trajectory is at rest at its target */
