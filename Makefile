@@ -153,7 +153,8 @@ runtime: deps $(RUNTIME_BIN)
 
 # Runtime test programs: C unit tests (cmocka) and the helpers the pytest
 # suites start as processes.
-RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan $(BUILD)/tests/test_slcan
+RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan $(BUILD)/tests/test_slcan \
+	$(BUILD)/tests/test_commands
 RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo $(BUILD)/tests/slcan_loop $(BUILD)/tests/slcan_rig
 CAN_SRC := runtime/src/rt_io_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c runtime/src/rt_socketcan.c
 
@@ -161,6 +162,12 @@ $(BUILD)/tests/test_slcan: runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_db
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_dbc.c \
 	  -lcmocka -lm -pthread -o $@
+
+$(BUILD)/tests/test_commands: runtime/tests/test_commands.c runtime/src/rt_commands.c lib/src/supervisor.c \
+		$(RUNTIME_HDR) $(LIB_HDR) $(GEN)/svsdp.h
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_commands.c runtime/src/rt_commands.c \
+	  lib/src/supervisor.c -lcmocka -lm -o $@
 
 $(BUILD)/tests/slcan_loop: runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
 	@mkdir -p $(dir $@)

@@ -152,11 +152,63 @@ def design_refused(cfg):
     return "controller.yaml", ["design refused the parameters (code -3)"]
 
 
+def timeout_beyond_the_can_maps_range(cfg):
+    # one range for the value, checked where it is read (the CAN map takes it as it is)
+    edit(cfg / "runtime.yaml", lambda d: d["io"]["input_timeout_periods"].update(value=200000))
+    return "runtime.yaml", ["io.input_timeout_periods", "200000", "expected an integer in [1, 100000]"]
+
+
+def period_too_short(cfg):
+    edit(cfg / "runtime.yaml", lambda d: d["cycle"]["period"].update(value=1e-9))
+    return "runtime.yaml", ["cycle.period", "value 1e-09 s", "expected [0.0001, 0.1] s"]
+
+
+def network_scope_without_a_file(cfg):
+    edit(cfg / "runtime.yaml", lambda d: d["dds"].update(scope="network", config=""))
+    return "runtime.yaml", ["dds.config", "dds.scope network", "never a default"]
+
+
+def loopback_scope_with_a_file(cfg):
+    edit(cfg / "runtime.yaml", lambda d: d["dds"].update(config="plant.yaml"))
+    return "runtime.yaml", ["dds.config", "'plant.yaml' with dds.scope loopback", "expected ''"]
+
+
+def unknown_dds_scope(cfg):
+    edit(cfg / "runtime.yaml", lambda d: d["dds"].update(scope="everywhere"))
+    return "runtime.yaml", ["dds.scope", "'everywhere'", "expected one of loopback, network"]
+
+
+def reaction_stop1_for_a_sensor_fault(cfg):
+    edit(cfg / "controller.yaml", lambda d: d["fault_reaction"]["stale_input"].update(value=1))
+    return "controller.yaml", ["fault_reaction.stale_input", "value 1", "expected 0 (STOP 0)"]
+
+
+def reaction_out_of_range(cfg):
+    edit(cfg / "controller.yaml", lambda d: d["fault_reaction"]["following_error"].update(value=3))
+    return "controller.yaml", ["fault_reaction.following_error", "value 3", "expected an integer in [0, 2]"]
+
+
+def pressure_limit_above_the_relief(cfg):
+    edit(cfg / "controller.yaml", lambda d: d["limits"]["pressure_limit"].update(value=260e5))
+    return "controller.yaml", ["limits.pressure_limit", "value 26000000 Pa", "expected below 25000000 Pa",
+                               "relief_valves.setting"]
+
+
 CASES = [unknown_key, missing_unit, wrong_unit, out_of_range, not_an_integer, not_a_number, not_a_boolean,
          missing_key, unknown_request, target_out_of_reach, bad_path, plant_out_of_range, plant_wrong_unit,
          plant_missing_parameter, plant_bad_status, plant_short_table, plant_inconsistent,
          plant_unknown_load_hold_concept, controller_wrong_unit,
-         design_refused]
+         design_refused, timeout_beyond_the_can_maps_range, period_too_short, network_scope_without_a_file,
+         loopback_scope_with_a_file, unknown_dds_scope, reaction_stop1_for_a_sensor_fault, reaction_out_of_range,
+         pressure_limit_above_the_relief]
+
+
+def test_a_period_that_is_no_multiple_of_the_plant_step_is_refused_for_sim(configs):
+    edit(configs / "runtime.yaml", lambda d: d["cycle"]["period"].update(value=1.1e-3))
+    proc = run(configs / "runtime.yaml")
+    assert proc.returncode == 2
+    assert f"{configs / 'runtime.yaml'}: cycle.period: value 0.0011 s: expected a multiple of integration.step" \
+        in proc.stderr, proc.stderr
 
 
 def test_the_copied_configuration_runs(configs):

@@ -2,6 +2,7 @@
 enable, move, NaN and out-of-range and not-allowed commands rejected with a
 reason, setpoints, telemetry, the final status."""
 import math
+import time
 
 import pytest
 
@@ -32,6 +33,18 @@ def state_is(name):
     return lambda s: s.state_name == name
 
 
+def ready_telemetry(client, timeout_s=5.0):
+    """The first telemetry sample in READY (telemetry is best effort and may
+    trail the status by a few samples)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        client.wait_telemetry(1, 0.2)
+        held = client.take_telemetry()
+        if held and held[-1].state == 2:
+            return held[-1]
+    raise AssertionError("no telemetry in READY")
+
+
 def test_commands_over_dds_move_the_cylinder(runtime_and_client):
     proc, client, out = runtime_and_client
     assert client.latest_status(5.0).state_name == "DISABLED"
@@ -51,16 +64,15 @@ def test_commands_over_dds_move_the_cylinder(runtime_and_client):
     client.send_command("MOVE_TO", 0.30)
     client.wait_for(state_is("TRACKING"), 5.0)
     done = client.wait_for(state_is("READY"), 15.0)
-    telemetry = client.take_telemetry()
-    assert telemetry, "no telemetry"
-    assert abs(telemetry[-1].x_m - 0.30) < 1e-3 and abs(telemetry[-1].x_ref_m - 0.30) < 1e-9
+    last = ready_telemetry(client)
+    assert abs(last.x_m - 0.30) < 1e-3 and abs(last.x_ref_m - 0.30) < 1e-9
     assert done.faults == 0 and done.commands_rejected == rejected
 
     # a setpoint stream: each sample becomes a move when READY (the newest wins)
     client.send_setpoint(0.25)
     client.wait_for(state_is("TRACKING"), 5.0)
     client.wait_for(state_is("READY"), 15.0)
-    assert abs(client.take_telemetry()[-1].x_ref_m - 0.25) < 1e-9
+    assert abs(ready_telemetry(client).x_ref_m - 0.25) < 1e-9
 
     client.send_command("DISABLE")
     client.wait_for(state_is("DISABLED"), 5.0)
@@ -81,3 +93,46 @@ def test_telemetry_is_decimated(runtime_and_client):
     cycles = [s.cycle for s in samples]
     assert all(c % 10 == 0 for c in cycles)       # dds.telemetry_decimation: 10
     assert cycles == sorted(cycles)
+
+
+def test_unknown_command_kinds_are_counted_with_their_reason(runtime_and_client):
+    _proc, client, _out = runtime_and_client
+    for kind in (9, 42, -1):
+        cid = client.send_command(kind)
+        status = client.wait_for(lambda s, cid=cid: s.last_command_id == cid and str(cid) in s.last_rejection, 5.0)
+        assert status.last_rejection == f"{cid} ?: UNKNOWN_COMMAND"
+    assert "UNKNOWN_COMMAND=3" in client.latest_status().command_rejections
+    assert client.latest_status().state_name == "DISABLED"
+
+
+def test_setpoints_that_cannot_be_a_move_are_counted_with_their_reason(runtime_and_client):
+    _proc, client, _out = runtime_and_client
+    cases = ((math.nan, "TARGET_INVALID"), (math.inf, "TARGET_INVALID"), (-math.inf, "TARGET_INVALID"),
+             (0.9, "TARGET_BEYOND_LIMIT"), (0.01, "TARGET_BEYOND_LIMIT"),
+             (0.30, "NOT_IN_THIS_STATE"))                          # a valid one, but the drive is DISABLED
+    for i, (x, reason) in enumerate(cases):
+        seq = client.send_setpoint(x)
+        status = client.wait_for(lambda s, i=i: s.setpoints_rejected == i + 1, 5.0)
+        assert status.last_setpoint_rejection.startswith(f"{seq} ") and reason in status.last_setpoint_rejection
+    assert client.latest_status().setpoints_accepted == 0
+    assert client.latest_status().state_name == "DISABLED"
+
+
+def test_quick_stop_and_stop_over_dds(runtime_and_client):
+    proc, client, out = runtime_and_client
+    client.send_command("ENABLE")
+    client.wait_for(state_is("READY"), 15.0)
+    client.send_command("MOVE_TO", 0.5)
+    client.wait_for(state_is("TRACKING"), 5.0)
+    client.send_command("STOP")                                    # STOP 2: decelerate, stay enabled
+    client.wait_for(state_is("STOPPING"), 5.0)
+    ready = client.wait_for(state_is("READY"), 5.0)
+    assert ready.faults == 0
+    assert abs(ready_telemetry(client).x_ref_m - 0.5) > 0.01      # the move was given up
+    client.send_command("MOVE_TO", 0.2)
+    client.wait_for(state_is("TRACKING"), 5.0)
+    client.send_command("QUICK_STOP")                              # STOP 1: decelerate, then disabled
+    client.wait_for(state_is("DISABLED"), 5.0)
+    code, stdout, stderr = stop(proc)
+    assert code == 0, stdout + stderr
+    assert summary(out)["commands_accepted"] == 5    # ENABLE, MOVE_TO, STOP, MOVE_TO, QUICK_STOP
