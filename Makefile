@@ -251,10 +251,11 @@ $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsd
 	@mkdir -p $(dir $@)
 	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -Ilib/include $< $(BUILD)/lib/libsvsdp_double.a -lm -o $@
 
-bench: all $(BUILD)/bench/controller_replay lib-arm
+bench: all $(BUILD)/bench/controller_replay lib-arm $(BUILD)/tests/slcan_rig
 	$(PY) bench/bench_plant.py
 	$(PY) bench/bench_controller.py
 	$(PY) bench/bench_runtime.py
+	$(PY) bench/bench_faults.py
 
 clean:
 	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__

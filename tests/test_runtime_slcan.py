@@ -69,7 +69,7 @@ def fault_after(rt, effect, name, timeout_s=5.0):
 
 def test_nothing_moves_before_every_input_has_arrived(slcan):
     rt = slcan(silent=True)
-    time.sleep(1.5)                                    # longer than the old start-up grace
+    time.sleep(1.5)                                    # a bus where nothing answers for 1.5 s
     cid = rt.client.send_command("ENABLE")
     status = rt.client.wait_for(lambda s: s.last_command_id == cid and s.commands_rejected >= 1, 5.0)
     assert "INPUTS_NOT_READY" in status.last_rejection   # after io.enable_wait

@@ -29,10 +29,10 @@ from . import config, paths
 RIG_CPU = (os.cpu_count() or 1) - 1
 # The input timeout over SLCAN in tests (configs/runtime.yaml: 3 periods).
 # Even with the lock-step rig on the cycle's CPU, a pty hands every frame
-# through a kernel worker thread (normal priority): on a shared VM, idle or
-# under stress-ng --cpu 2, that delayed a frame past 3 ms about once per
-# 10 s (measured here), which the runtime rightly calls stale. The tests
-# check the reactions relative to the configured timeout.
+# through a kernel worker thread (normal priority), and a shared VM stalls
+# a vCPU for milliseconds now and then: a frame can be late by more than
+# 3 ms, which the runtime rightly calls stale. The tests check the
+# reactions relative to the configured timeout.
 SLCAN_INPUT_TIMEOUT_PERIODS = 20
 
 # runtime.yaml keys that name files, resolved against the folder of that file

@@ -29,16 +29,20 @@ int rt_can_map_init_params(rt_can_map_t *m, double period_s, int input_timeout_p
                            char *err, size_t err_size)
 {
     memset(m, 0, sizeof *m);
-    if (!(isfinite(period_s) && period_s > 0.0 && period_s <= 10.0)) {
-        snprintf(err, err_size, "can: period %g s out of range (0, 10] s", period_s);
+    /* the configuration's own ranges (rt_config.h): the loader checked them
+     * with the file and the key; this guards the test tools that call here */
+    if (!(isfinite(period_s) && period_s >= RT_PERIOD_MIN_S && period_s <= RT_PERIOD_MAX_S)) {
+        snprintf(err, err_size, "can: period %g s: expected [%g, %g] s (cycle.period)", period_s,
+                 RT_PERIOD_MIN_S, RT_PERIOD_MAX_S);
         return -1;
     }
-    if (input_timeout_periods < 1 || input_timeout_periods > 100000) {
-        snprintf(err, err_size, "can: input timeout of %d periods out of range 1..100000",
-                 input_timeout_periods);
+    if (input_timeout_periods < 1 || input_timeout_periods > RT_INPUT_TIMEOUT_PERIODS_MAX) {
+        snprintf(err, err_size, "can: input timeout of %d periods: expected 1 .. %d (io.input_timeout_periods)",
+                 input_timeout_periods, RT_INPUT_TIMEOUT_PERIODS_MAX);
         return -1;
     }
     m->timeout_ns = (int64_t)llround((double)input_timeout_periods * period_s * 1e9);
+    m->timeout_periods = (uint32_t)input_timeout_periods;
     m->status_every = every_nth((double)SVSDP_DBC_RUNTIME_STATUS_CYCLE_TIME_MS, period_s);
     m->hold_every = every_nth((double)SVSDP_DBC_HOLD_VALVE_COMMAND_CYCLE_TIME_MS, period_s);
     m->hold_phase = m->hold_every / 2u;
@@ -68,6 +72,7 @@ static void accept(rt_can_map_t *m, int input, int64_t now_ns)
 {
     unsigned bit = 1u << input;
     m->last_ns[input] = now_ns;
+    m->missed[input] = 0;
     m->received |= bit;
     m->timed_out &= ~bit;
 }
@@ -166,7 +171,12 @@ void rt_can_update_stale(rt_can_map_t *m, int64_t now_ns, rt_inputs_t *in, rt_io
     for (int i = 0; i < RT_CAN_IN_COUNT; i++) {
         unsigned bit = 1u << i;
         int64_t since = (m->received & bit) ? m->last_ns[i] : m->start_ns;
-        int over = now_ns - since > m->timeout_ns;
+        /* too old, and not only because this cycle came late: a peer that
+         * answers our frames (SYNC-like, lock-step) cannot be fresher than
+         * our last cycle, so the cycles without its frame count too */
+        if (m->missed[i] < UINT32_MAX)
+            m->missed[i]++;
+        int over = now_ns - since > m->timeout_ns && m->missed[i] > m->timeout_periods;
         if (!(m->received & bit) || over)
             stale |= bit;
         if (over && !(m->timed_out & bit)) {

@@ -9,10 +9,13 @@
  * that fails is counted (unknown_id, wrong_dlc, out_of_range) and dropped
  * whole; the inputs keep their last good values. Each input (drive
  * feedback, pressures, position) has a freshness time stamp; rt_can_update_
- * stale sets its RT_STALE_* bit while it was never received or is older than
- * input_timeout_periods * period_s, and counts one timeout each time the
- * age first exceeds the timeout (for an input never received: the timeout
- * measured from the first update).
+ * stale sets its RT_STALE_* bit while it was never received, or once it is
+ * older than input_timeout_periods * period_s and input_timeout_periods
+ * cycles (calls of rt_can_update_stale) have passed without it: a cycle that
+ * came late (the machine stalled the runtime) does not make an input stale
+ * that answers the runtime's own frames, as a SYNC-driven or lock-step peer
+ * does. One timeout is counted each time an input goes stale (for an input
+ * never received: the timeout measured from the first update).
  *
  * Transmit: DriveCommand and ValveCommand every cycle, RuntimeStatus and
  * HoldValveCommand every Nth cycle (N = the frame's DBC cycle time /
@@ -74,6 +77,8 @@ typedef struct {
     int started;                 /* the first rt_can_update_stale set start_ns */
     int64_t start_ns;
     int64_t last_ns[RT_CAN_IN_COUNT];  /* time of the last accepted frame */
+    uint32_t missed[RT_CAN_IN_COUNT];  /* cycles since it (saturating) */
+    uint32_t timeout_periods;    /* input_timeout_periods */
     unsigned received;           /* RT_STALE_* bits: accepted at least once */
     unsigned timed_out;          /* RT_STALE_* bits: timeout counted, not refreshed since */
     uint8_t drive_counter;       /* DriveCommand alive counter */

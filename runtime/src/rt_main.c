@@ -15,6 +15,7 @@
  * writes the summary at the end.
  */
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
@@ -63,6 +64,16 @@ static int setup_realtime(const rt_config_t *cfg, pthread_attr_t *attr, char *wh
     if (cfg->lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
         snprintf(why + strlen(why), n - strlen(why), "mlockall: %s; ", strerror(errno));
         ok = 0;
+    }
+    if (cfg->sched_priority > 0) {
+        /* PM QoS: no deep C-state exit in the wake-up path (as cyclictest
+         * does); kept for the process's life. Not having it is no error. */
+        const int fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+        const int32_t zero = 0;
+        if (fd < 0 || write(fd, &zero, sizeof zero) != (ssize_t)sizeof zero) {
+            snprintf(why + strlen(why), n - strlen(why), "/dev/cpu_dma_latency: %s (not required); ",
+                     strerror(errno));
+        }
     }
     pthread_attr_init(attr);
     if (cfg->sched_priority > 0) {

@@ -773,6 +773,8 @@ static void test_stale_detection(void **state)
     rt_can_update_stale(&m, t0, &in, &c);
     assert_int_equal(in.stale, all);
     assert_int_equal(c.timeouts, 0);
+    rt_can_update_stale(&m, t0 + 1 * MS, &in, &c);
+    rt_can_update_stale(&m, t0 + 2 * MS, &in, &c);
     rt_can_update_stale(&m, t0 + 3 * MS, &in, &c);
     assert_int_equal(c.timeouts, 0);
     rt_can_update_stale(&m, t0 + 3 * MS + 1, &in, &c);
@@ -813,6 +815,7 @@ static void test_stale_detection(void **state)
     rt_can_update_stale(&m, now, &in, &c);
     assert_int_equal(in.stale, 0);
     assert_int_equal(c.timeouts, 4);
+    rt_can_update_stale(&m, t + 22 * MS, &in, &c);
     rt_can_update_stale(&m, t + 23 * MS + 1, &in, &c); /* drive and pressures stopped at t + 20 ms */
     assert_int_equal(in.stale, RT_STALE_DRIVE | RT_STALE_PRESSURES);
     assert_int_equal(c.timeouts, 4 + 2);
@@ -825,6 +828,24 @@ static void test_stale_detection(void **state)
     rt_can_decode_frame(&m, &bad, t + 25 * MS, &in, &c);
     rt_can_update_stale(&m, t + 25 * MS, &in, &c);
     assert_int_equal(in.stale, all);
+
+    /* a late cycle (the machine stalled the runtime) is no timeout by itself:
+     * a peer that answers the runtime's frames cannot be fresher than its
+     * last cycle; the timeout needs input_timeout_periods cycles too */
+    int64_t late = t + 40 * MS;
+    rt_can_decode_frame(&m, &fd, late, &in, &c);
+    rt_can_decode_frame(&m, &fp, late, &in, &c);
+    rt_can_decode_frame(&m, &fx, late, &in, &c);
+    rt_can_update_stale(&m, late, &in, &c);
+    assert_int_equal(in.stale, 0);
+    const uint64_t timeouts = c.timeouts;
+    rt_can_update_stale(&m, late + 10 * MS, &in, &c); /* 10 ms late, nothing new */
+    assert_int_equal(in.stale, 0);
+    rt_can_update_stale(&m, late + 11 * MS, &in, &c);
+    assert_int_equal(in.stale, 0);
+    rt_can_update_stale(&m, late + 12 * MS, &in, &c); /* the third cycle without a frame */
+    assert_int_equal(in.stale, all);
+    assert_int_equal(c.timeouts, timeouts + 3);
 }
 
 /* ---- transport and driver over a pseudo-terminal ----------------------------- */
@@ -1131,7 +1152,9 @@ static void test_driver_over_pty(void **state)
     assert_int_equal(n, strlen(want));
     assert_memory_equal(buf, want, n);
 
-    /* no more frames: stale after 3 periods, one timeout per input */
+    /* no more frames: stale after 3 periods (and cycles), one timeout per input */
+    rt_io_slcan.read_inputs(ctx, t + 2 * MS, &in);
+    rt_io_slcan.read_inputs(ctx, t + 3 * MS, &in);
     rt_io_slcan.read_inputs(ctx, t + 4 * MS, &in);
     assert_int_equal(in.stale, 0);
     rt_io_slcan.read_inputs(ctx, t + 4 * MS + 1, &in);
