@@ -171,7 +171,7 @@ $(BUILD)/tests/test_commands: runtime/tests/test_commands.c runtime/src/rt_comma
 
 $(BUILD)/tests/slcan_loop: runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
 	@mkdir -p $(dir $@)
-	$(CC) $(RUNTIME_CFLAGS) runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c -lm -o $@
+	$(CC) $(RUNTIME_CFLAGS) runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c -lm -pthread -o $@
 
 # The deterministic rig of the SLCAN end-to-end tests: plant + DBC frames on a pty.
 $(BUILD)/tests/slcan_rig: runtime/tests/slcan_rig.c $(BUILD)/obj/runtime/rt_slcan.o $(BUILD)/obj/runtime/rt_config.o \
