@@ -91,11 +91,20 @@ def link():
     pair.close()
 
 
+# The bench is Python on a shared machine: under stress-ng --cpu 2 its 1 kHz
+# loop stalls, for hundreds of ms at times. These are protocol tests (what is
+# decoded, counted, sent), so the input timeout is long enough that no input
+# goes stale. Stale inputs and their timing are tested deterministically: the
+# driver's rule in runtime/tests/test_slcan.c (test_stale_detection,
+# test_driver_over_pty), the runtime's reaction in tests/test_runtime_slcan.py
+# (the lock-step rig).
+TIMEOUT_PERIODS = 5000
+
+
 @pytest.fixture
 def rig(slcan_loop, link):
-    """(runtime, bench) on one pty link; timeout 20 periods so that the
-    bench's Python timing jitter does not make inputs stale."""
-    runtime = Runtime(slcan_loop, link.runtime_path, timeout_periods=20)
+    """(runtime, bench) on one pty link, input timeout TIMEOUT_PERIODS."""
+    runtime = Runtime(slcan_loop, link.runtime_path, timeout_periods=TIMEOUT_PERIODS)
     bench = CanBench(link.harness_path)
     try:
         bench.wait_for("DriveCommand", timeout_s=5.0)
@@ -437,36 +446,6 @@ def test_wrong_dlc_unknown_id_out_of_range_are_counted_and_never_reach_the_contr
                for h in bench.history["DriveCommand"])
 
 
-def test_a_stale_input_is_a_timeout_and_disables(rig):
-    runtime, bench = rig
-    run_steps(bench, STATE, 0.05)
-    before = runtime.counters()
-    # only the drive feedback and the pressures from now on: the position goes stale
-    end = time.monotonic() + 0.2
-    while time.monotonic() < end:
-        bench.drain()
-        bench.send("DriveFeedback", Speed=1.0, Torque=0.0, Status=0)
-        bench.send("ChamberPressures", PressureA=40e5, PressureB=40e5)
-        time.sleep(0.001)
-    bench.drain(0.02)
-    after = runtime.counters()
-    assert after["stale"] == 4                              # RT_STALE_POSITION
-    assert after["timeouts"] - before["timeouts"] == 1
-    assert bench.received["DriveCommand"]["Enable"] == 0
-    assert bench.received["DriveCommand"]["SpeedRef"] == pytest.approx(1.0)
-    rs = bench.wait_for("RuntimeStatus")
-    assert rs["State"] == 5 and rs["Faults"] == 4 << 8      # FAULT, the stale bits << 8
-    assert bench.received["ValveCommand"]["ValveA"] == pytest.approx(STATE["x_m"], abs=1e-4)  # last good x
-    # everything silent: all three stale, two more timeouts; then back
-    time.sleep(0.1)
-    bench.drain()
-    c = runtime.counters()
-    assert c["stale"] == 7 and c["timeouts"] - before["timeouts"] == 3
-    run_steps(bench, STATE, 0.1)
-    assert runtime.counters()["stale"] == 0
-    assert bench.received["DriveCommand"]["Enable"] == 1
-
-
 def test_runtime_refuses_an_unsupported_bitrate(slcan_loop, link):
     r = subprocess.run([str(slcan_loop), link.runtime_path, "0.001", "3", "750000"],
                        capture_output=True, text=True, timeout=10)
@@ -489,7 +468,7 @@ def test_socketcan_round_trip_on_vcan(slcan_loop):
     import can
     if not pathlib.Path("/sys/class/net/vcan0").exists():
         pytest.skip("no vcan0 (ip link add dev vcan0 type vcan && ip link set vcan0 up)")
-    runtime = Runtime(slcan_loop, "socketcan:vcan0", timeout_periods=20)
+    runtime = Runtime(slcan_loop, "socketcan:vcan0", timeout_periods=TIMEOUT_PERIODS)
     try:
         with can.Bus(interface="socketcan", channel="vcan0") as bus:
             import cantools

@@ -227,7 +227,9 @@ def test_the_program_does_not_start_on_real_io_without_autostart(slcan):
 
 
 def test_a_flood_of_commands_does_not_delay_disable(slcan):
-    rt = slcan()
+    # the flood loads this machine too: a longer input timeout, since what
+    # is timed here is the DISABLE, not the inputs
+    rt = slcan(edits={"io.input_timeout_periods": 200})
     rt.client.send_command("ENABLE")
     wait_state(rt.client, "READY", 30.0)
     for i in range(3000):                               # as fast as Python writes: over the rate limit
