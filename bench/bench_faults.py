@@ -12,7 +12,8 @@ for each fault TRIALS trials in one runtime, each during a cruising move:
 and DISABLE under a command flood: from the DISABLE's write (after 10 kHz of
 RESUME commands for 0.2 s, the flood still running) to the first disabled
 DriveCommand, in cycles. A trial in which the runtime faulted before the
-injection (a frame late on this shared machine) is repeated and counted.
+injection (a frame late on this shared machine) is repeated and counted
+(false faults), up to FALSE_FAULTS_MAX for a fault.
 Prints the table; asserts nothing."""
 from __future__ import annotations
 
@@ -30,11 +31,12 @@ sys.path.insert(0, str(ROOT / "harness"))
 from svsdp.testing import start_runtime  # noqa: E402
 
 TRIALS = int(os.environ.get("BENCH_TRIALS", "20"))
+FALSE_FAULTS_MAX = 5 * TRIALS    # a machine this noisy tells nothing more: report what was measured
 PERIOD_S = 1e-3
 TIMEOUT_PERIODS = 3
 FAULTS = [  # name, rig injection, the fault it should latch, target
     ("sensor loss (position)", "drop position", "STALE_INPUT", f"<= timeout + 1 cycle = {TIMEOUT_PERIODS + 1} ms"),
-    ("out-of-range pressure", "pressure_a 350e5", "PRESSURE_RANGE", "<= timeout + 1 cycle"),
+    ("out-of-range pressure", "pressure_a 350e5", "PRESSURE_RANGE", "<= timeout + 1 cycle"),  # (and its rate)
     ("drive fault bit", "drive_fault 1", "DRIVE_FAULT", "<= timeout + 1 cycle"),
     ("frozen position, moving", "freeze position", "POSITION_FROZEN", "<= 50 ms"),
 ]
@@ -79,7 +81,7 @@ def back_to_disabled(rt):
 
 def trials(rt, injection, fault):
     detect, safe, false_faults = [], [], 0
-    while len(detect) < TRIALS:
+    while len(detect) < TRIALS and false_faults < FALSE_FAULTS_MAX:
         if not to_fault_free_motion(rt):
             false_faults += 1
             back_to_disabled(rt)
@@ -87,7 +89,8 @@ def trials(rt, injection, fault):
         effect = rt.rig.inject(injection)
         safe_event = rt.rig.wait_safe()
         status = rt.client.wait_for(lambda s: s.state_name == "FAULT", 5.0)
-        if status.fault_reasons.split(",") != [fault]:     # another fault first: a late frame, say
+        if fault not in status.fault_reasons.split(","):  # another fault first: a late frame, say
+            print(f"    (another fault than {fault}: {status.fault_reasons})", file=sys.stderr)
             false_faults += 1
             back_to_disabled(rt)
             continue
@@ -138,6 +141,8 @@ def flood_trials(rt):
 
 
 def ms(values):
+    if not values:
+        return "    n/a     n/a"
     return f"{statistics.median(values) * 1e3:7.2f} {max(values) * 1e3:7.2f}"
 
 
@@ -151,7 +156,8 @@ def main():
             with start_runtime(tmp / name.split()[0], "slcan", initial=(0.3, 17.3e5, 25e5),
                                edits={"io.input_timeout_periods": TIMEOUT_PERIODS}) as rt:
                 detect, safe, false_faults = trials(rt, injection, fault)
-            print(f"  {name:26s} {ms(detect):>15s} {ms(safe):>15s}  {false_faults:12d}  {target}")
+            print(f"  {name:26s} {ms(detect):>15s} {ms(safe):>15s}  {false_faults:12d}  {target}"
+                  f"{'' if len(detect) == TRIALS else f'  ({len(detect)} trials)'}")
         with start_runtime(tmp / "flood", "slcan", initial=(0.3, 17.3e5, 25e5),
                            edits={"io.input_timeout_periods": TIMEOUT_PERIODS}) as rt:
             cycles, rejections = flood_trials(rt)
