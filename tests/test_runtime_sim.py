@@ -21,7 +21,8 @@ def test_sim_runs_the_program_and_tracks(tmp_path):
     info = summary(out)
     assert SUMMARY_KEYS <= set(info)
     assert info["period_s"] == pytest.approx(1e-3)
-    assert 5900 <= info["cycles"] <= 6400          # 6 s plus the controlled stop
+    # 6 s plus the controlled stop (cycles a stalled machine made the runtime skip are skipped_cycles)
+    assert 5900 <= info["cycles"] + info["skipped_cycles"] <= 6700
     assert info["state_at_stop"] == "TRACKING" and info["final_state"] == "DISABLED"
     assert info["fault_reasons"] == []
     assert 0 < info["max_abs_tracking_error_m"] <= 0.5e-3

@@ -426,3 +426,50 @@ def test_a_frozen_position_is_caught_by_the_cross_check_within_50_ms(freeze_at_s
     assert t is not None, "no fault"
     assert out.faults == FT["POSITION_FROZEN"], cm.fault_names(out.faults)
     assert t - freeze_at_s <= 0.05, t - freeze_at_s
+
+
+LATE = 20   # cycles: the 20 ms jumps at 0.125 m/s exceed position_rate_max (2 m/s) per cycle
+
+
+def test_late_frames_within_the_timeout_trip_no_rate_or_cross_check():
+    """A position that arrives only every LATE-th cycle (held in between, as
+    the runtime marks it): the rate check measures over the time since the
+    last refresh and the cross-check compares fresh positions only."""
+    plant_params = load_params(PLANT_YAML)
+    plant, ctrl = Plant(plant_params), cm.Controller(plant_params, cm.load_config(CONTROLLER_YAML))
+    plant.reset(0.05, 17.3e5, 25.0e5)
+    ctrl.reset(0.05)
+    request, moved, x_held = "enable", False, 0.05
+    for k in range(7000):
+        m = plant.state.out
+        fresh = k % LATE == 0
+        x_held = m.x_m if fresh else x_held
+        out = ctrl.step(x_held, m.pA_Pa, m.pB_Pa, m.wm_radps, 1e-3, request,
+                        0.6 if request == "move" else math.nan, held=0 if fresh else STALE_POSITION)
+        request = "none"
+        if out.state == ST["READY"] and not moved:
+            request, moved = "move", True
+        assert out.faults == 0, (k, cm.fault_names(out.faults))
+        plant.advance(out.wm_ref_radps if out.drive_enable else 0.0, out.valve_a_cmd, out.valve_b_cmd, 0.0, 4)
+    assert moved and abs(plant.state.out.x_m - 0.6) < 2e-3
+
+
+def test_without_the_held_bits_the_same_late_frames_look_like_a_fault():
+    """The test above can fail: unmarked, the jumps are faults."""
+    plant_params = load_params(PLANT_YAML)
+    plant, ctrl = Plant(plant_params), cm.Controller(plant_params, cm.load_config(CONTROLLER_YAML))
+    plant.reset(0.05, 17.3e5, 25.0e5)
+    ctrl.reset(0.05)
+    request, moved, x_held = "enable", False, 0.05
+    for k in range(7000):
+        m = plant.state.out
+        x_held = m.x_m if k % LATE == 0 else x_held
+        out = ctrl.step(x_held, m.pA_Pa, m.pB_Pa, m.wm_radps, 1e-3, request,
+                        0.6 if request == "move" else math.nan)
+        request = "none"
+        if out.state == ST["READY"] and not moved:
+            request, moved = "move", True
+        if out.faults:
+            break
+        plant.advance(out.wm_ref_radps if out.drive_enable else 0.0, out.valve_a_cmd, out.valve_b_cmd, 0.0, 4)
+    assert out.faults & (FT["POSITION_FROZEN"] | FT["POSITION_RATE"]), cm.fault_names(out.faults)

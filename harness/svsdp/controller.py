@@ -167,15 +167,17 @@ class Controller:
             raise ValueError(f"svsdp_controller_init failed (code {rc})")
 
     def step(self, x_m, pA_Pa, pB_Pa, wm_radps, dt_s, request: str = "none", target_m: float = math.nan,
-             external_faults: int = 0, stale: int = 0, drive_status: int | None = None):
+             external_faults: int = 0, stale: int = 0, drive_status: int | None = None, held: int = 0):
         """One cycle. drive_status None: a drive whose power stage follows
-        its enable command at once and never faults (the simulated one)."""
+        its enable command at once and never faults (the simulated one).
+        stale, held: SVSDP_STALE_* bits (supervisor.h)."""
         i = self.inputs
         i.x_m, i.pA_Pa, i.pB_Pa, i.wm_radps, i.dt_s = x_m, pA_Pa, pB_Pa, wm_radps, dt_s
         i.request = REQUESTS[request]
         i.target_m = target_m
         i.external_faults = external_faults
         i.stale = stale
+        i.held = held
         i.drive_status = (DRIVE_ENABLED if self.outputs.drive_enable else 0) if drive_status is None else drive_status
         self.lib.svsdp_controller_step(self.params, self.state, i, self.outputs)
         return self.outputs

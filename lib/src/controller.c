@@ -224,6 +224,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.pB_Pa = in->pB_Pa;
     sup.wm_radps = in->wm_radps;
     sup.stale = in->stale;
+    sup.held = in->held;
     sup.drive_status = in->drive_status;
     sup.wm_ref_radps = s->last_wm_ref_radps;
     /* the piston speed the pumps imply: P1 (and P2 when w >= 0) into A, less

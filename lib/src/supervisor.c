@@ -71,6 +71,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
     s->faults = 0u;
     s->time_in_state_s = SVSDP_R(0.0);
     s->last_x_m = s->last_pA_Pa = s->last_pB_Pa = SVSDP_R(0.0);
+    s->last_x_age_s = s->last_p_age_s = SVSDP_R(0.0);
     s->have_last = 0;
     s->stop_category = SVSDP_STOP_0;
     s->stop_for_fault = 0;
@@ -151,7 +152,8 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
             s->window_open = 1;
             s->window_x0_m = in->x_m;
             s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
-        } else if (svsdp_fabs(s->window_pump_m) >= p->crosscheck_displacement_m) {
+        } else if (svsdp_fabs(s->window_pump_m) >= p->crosscheck_displacement_m &&
+                   (in->held & SVSDP_STALE_POSITION) == 0u) { /* compare with a fresh position only */
             const svsdp_real implied = s->window_pump_m - s->window_compression_m;
             const int conclusive = svsdp_fabs(s->window_compression_m) <= SVSDP_R(0.5) * svsdp_fabs(s->window_pump_m);
             const svsdp_real ratio = (in->x_m - s->window_x0_m) / implied;
@@ -173,6 +175,9 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
     const svsdp_real limit[3] = {p->position_stuck_time_s, p->pressure_stuck_time_s, p->pressure_stuck_time_s};
     const unsigned stale_bit[3] = {SVSDP_STALE_POSITION, SVSDP_STALE_PRESSURES, SVSDP_STALE_PRESSURES};
     for (int i = 0; i < 3; ++i) {
+        if ((in->held & stale_bit[i]) != 0u) {
+            continue; /* the same frame as before: bit-identical by construction */
+        }
         if (limit[i] > SVSDP_R(0.0) && s->have_last && (in->stale & stale_bit[i]) == 0u && value[i] == last[i]) {
             s->stuck_s[i] += dt;
             if (s->stuck_s[i] > limit[i]) {
@@ -210,11 +215,15 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
         f |= SVSDP_FAULT_SPEED_RANGE;
     }
     if (s->have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
-        if (svsdp_fabs(in->x_m - s->last_x_m) > p->position_rate_max_mps * in->dt_s) {
+        /* over the time since the last refreshed sample (a late frame
+         * carries the travel of the cycles it missed) */
+        if ((in->held & SVSDP_STALE_POSITION) == 0u &&
+            svsdp_fabs(in->x_m - s->last_x_m) > p->position_rate_max_mps * (s->last_x_age_s + in->dt_s)) {
             f |= SVSDP_FAULT_POSITION_RATE;
         }
-        const svsdp_real dp_max = p->pressure_rate_max_Paps * in->dt_s;
-        if (svsdp_fabs(in->pA_Pa - s->last_pA_Pa) > dp_max || svsdp_fabs(in->pB_Pa - s->last_pB_Pa) > dp_max) {
+        const svsdp_real dp_max = p->pressure_rate_max_Paps * (s->last_p_age_s + in->dt_s);
+        if ((in->held & SVSDP_STALE_PRESSURES) == 0u &&
+            (svsdp_fabs(in->pA_Pa - s->last_pA_Pa) > dp_max || svsdp_fabs(in->pB_Pa - s->last_pB_Pa) > dp_max)) {
             f |= SVSDP_FAULT_PRESSURE_RATE;
         }
     }
@@ -403,9 +412,20 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
         s->time_in_state_s += in->dt_s;
     }
     if (finite_all(meas, 3)) {
-        s->last_x_m = in->x_m;
-        s->last_pA_Pa = in->pA_Pa;
-        s->last_pB_Pa = in->pB_Pa;
+        const svsdp_real dt = (svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) ? in->dt_s : SVSDP_R(0.0);
+        if ((in->held & SVSDP_STALE_POSITION) == 0u) {
+            s->last_x_m = in->x_m;
+            s->last_x_age_s = SVSDP_R(0.0);
+        } else {
+            s->last_x_age_s += dt;
+        }
+        if ((in->held & SVSDP_STALE_PRESSURES) == 0u) {
+            s->last_pA_Pa = in->pA_Pa;
+            s->last_pB_Pa = in->pB_Pa;
+            s->last_p_age_s = SVSDP_R(0.0);
+        } else {
+            s->last_p_age_s += dt;
+        }
         /* a rate needs two fresh samples: none across a gap in the inputs */
         s->have_last = in->stale == 0u;
     }

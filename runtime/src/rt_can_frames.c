@@ -167,7 +167,7 @@ void rt_can_update_stale(rt_can_map_t *m, int64_t now_ns, rt_inputs_t *in, rt_io
         m->started = 1;
         m->start_ns = now_ns;
     }
-    unsigned stale = 0;
+    unsigned stale = 0, held = 0;
     for (int i = 0; i < RT_CAN_IN_COUNT; i++) {
         unsigned bit = 1u << i;
         int64_t since = (m->received & bit) ? m->last_ns[i] : m->start_ns;
@@ -179,12 +179,15 @@ void rt_can_update_stale(rt_can_map_t *m, int64_t now_ns, rt_inputs_t *in, rt_io
         int over = now_ns - since > m->timeout_ns && m->missed[i] > m->timeout_periods;
         if (!(m->received & bit) || over)
             stale |= bit;
+        else if (m->missed[i] > 1)
+            held |= bit;            /* no frame this cycle: the last one's value */
         if (over && !(m->timed_out & bit)) {
             m->timed_out |= bit;
             c->timeouts++;
         }
     }
     in->stale = stale;
+    in->held = held;
 }
 
 static void put(rt_can_frame_t *f, uint32_t id, int packed)

@@ -15,7 +15,9 @@
  * came late (the machine stalled the runtime) does not make an input stale
  * that answers the runtime's own frames, as a SYNC-driven or lock-step peer
  * does. One timeout is counted each time an input goes stale (for an input
- * never received: the timeout measured from the first update).
+ * never received: the timeout measured from the first update). An input
+ * without a frame this cycle but not stale is `held` (its value is the last
+ * frame's).
  *
  * Transmit: DriveCommand and ValveCommand every cycle, RuntimeStatus and
  * HoldValveCommand every Nth cycle (N = the frame's DBC cycle time /

@@ -34,6 +34,7 @@ typedef struct {
     double torque_Nm;        /* motor torque (drive feedback) */
     unsigned drive_status;   /* drive's own status bits (SVSDP_DRIVE_ENABLED, SVSDP_DRIVE_FAULT, ...) */
     unsigned stale;          /* RT_STALE_* */
+    unsigned held;           /* RT_STALE_* bits: no new frame this cycle, within the timeout */
 } rt_inputs_t;
 
 /* What the cycle commands. */

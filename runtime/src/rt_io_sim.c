@@ -64,6 +64,7 @@ static void sim_read(void *ctx, int64_t now_ns, rt_inputs_t *in) {
     in->drive_status = (s->enabled ? (unsigned)SVSDP_DRIVE_ENABLED : 0u) |
                        (s->state.out.drive_limited ? (unsigned)SVSDP_DRIVE_LIMIT : 0u);
     in->stale = 0u;
+    in->held = 0u;
 }
 
 static void sim_write(void *ctx, int64_t now_ns, const rt_outputs_t *out) {

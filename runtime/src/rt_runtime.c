@@ -369,6 +369,7 @@ void rt_run(rt_runtime_t *rt) {
         cin.request = (svsdp_request_t)req.request;
         cin.target_m = req.target_m;
         cin.stale = rt->in.stale;
+        cin.held = rt->in.held;
         cin.drive_status = rt->in.drive_status;
         /* the condition as it is now: the supervisor latches it */
         cin.external_faults = overrun_fault ? (unsigned)SVSDP_FAULT_EXTERNAL : 0u;

@@ -115,6 +115,7 @@ typedef struct {
     svsdp_request_t request;                 /* SVSDP_REQUEST_NONE most cycles */
     svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
     unsigned stale;                          /* SVSDP_STALE_*: measurements not (yet) fresh */
+    unsigned held;                           /* SVSDP_STALE_* bits: not refreshed this cycle, within the timeout */
     unsigned drive_status;                   /* SVSDP_DRIVE_*: the drive's enabled and fault bits */
     unsigned external_faults;                /* SVSDP_FAULT_* from the caller (e.g. overruns) */
 } svsdp_controller_inputs_t;

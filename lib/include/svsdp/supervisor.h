@@ -111,7 +111,11 @@ enum {
 
 /* Bits of the inputs' `stale`: a measurement that has not arrived yet or
  * was not refreshed within the caller's timeout (its value is the last
- * good one). */
+ * good one). The same bits in `held`: a measurement not refreshed in this
+ * cycle but still within the timeout (a frame a cycle or two late): the
+ * rate checks then measure over the time since its last refresh, the
+ * position cross-check waits for a fresh position, the stuck check skips
+ * it. */
 enum {
     SVSDP_STALE_DRIVE = 1,       /* motor speed and drive status */
     SVSDP_STALE_PRESSURES = 2,   /* chamber pressures */
@@ -154,7 +158,8 @@ typedef struct {
     svsdp_state_t state;
     unsigned faults;             /* latched SVSDP_FAULT_* bits */
     svsdp_real time_in_state_s;
-    svsdp_real last_x_m, last_pA_Pa, last_pB_Pa;
+    svsdp_real last_x_m, last_pA_Pa, last_pB_Pa;  /* the last refreshed samples */
+    svsdp_real last_x_age_s, last_p_age_s;       /* time since them */
     int have_last;               /* the rate checks need one earlier sample */
     int stop_category;           /* STOPPING: of the stop; FAULT: of the reaction (svsdp_stop_category_t) */
     int stop_for_fault;          /* STOPPING: 1 when a fault reaction, 0 when a request */
@@ -172,6 +177,7 @@ typedef struct {
 typedef struct {
     svsdp_real x_m, pA_Pa, pB_Pa, wm_radps;  /* measurements */
     unsigned stale;              /* SVSDP_STALE_* */
+    unsigned held;               /* SVSDP_STALE_* bits: not refreshed this cycle (within the timeout) */
     unsigned drive_status;       /* SVSDP_DRIVE_* */
     svsdp_real wm_ref_radps;     /* the speed reference the drive got last cycle */
     svsdp_real pump_velocity_mps; /* the piston speed the flow into A implies (pumps less valve A) ... */
