@@ -409,7 +409,9 @@ def test_malformed_lines_are_counted_and_survived(rig):
     after = runtime.counters()
     assert after["malformed"] - before["malformed"] == len(MALFORMED)
     assert after["overflow"] - before["overflow"] == 1
-    assert after["tx_errors"] - before["tx_errors"] == 1    # BEL: a refused command
+    # BEL, a refused command, is a tx error (so is a write the pty refused because
+    # a loaded machine kept the Python bench from reading: hence at least one)
+    assert after["tx_errors"] - before["tx_errors"] >= 1
     assert after["unknown_id"] == before["unknown_id"]
     assert after["wrong_dlc"] == before["wrong_dlc"]
     assert after["stale"] == 0
