@@ -12,7 +12,6 @@ DriveCommand with Enable = 0 ("safe"). The reactions are checked in the
 runtime's cycles (the rig counts its DriveCommand frames), not in wall time
 (a loaded machine stalls the runtime too); `make bench` measures the times
 over many trials."""
-import math
 import time
 
 import pytest

@@ -19,7 +19,6 @@ import pytest
 
 from svsdp import config
 from svsdp import controller as cm
-from svsdp.closed_loop import run_closed_loop
 from svsdp.lib import REALS
 from svsdp.plant import Plant, load_params
 from svsdp.run import run_scenario
@@ -431,10 +430,10 @@ def test_a_frozen_position_is_caught_by_the_cross_check_within_50_ms(freeze_at_s
 LATE = 20   # cycles: the 20 ms jumps at 0.125 m/s exceed position_rate_max (2 m/s) per cycle
 
 
-def test_late_frames_within_the_timeout_trip_no_rate_or_cross_check():
-    """A position that arrives only every LATE-th cycle (held in between, as
-    the runtime marks it): the rate check measures over the time since the
-    last refresh and the cross-check compares fresh positions only."""
+def late_position_run(marked: bool):
+    """fig. 9's first move with a position refreshed only every LATE-th
+    cycle, held in between (marked as the runtime marks it, or not); the
+    last outputs and the plant's final position."""
     plant_params = load_params(PLANT_YAML)
     plant, ctrl = Plant(plant_params), cm.Controller(plant_params, cm.load_config(CONTROLLER_YAML))
     plant.reset(0.05, 17.3e5, 25.0e5)
@@ -445,31 +444,26 @@ def test_late_frames_within_the_timeout_trip_no_rate_or_cross_check():
         fresh = k % LATE == 0
         x_held = m.x_m if fresh else x_held
         out = ctrl.step(x_held, m.pA_Pa, m.pB_Pa, m.wm_radps, 1e-3, request,
-                        0.6 if request == "move" else math.nan, held=0 if fresh else STALE_POSITION)
-        request = "none"
-        if out.state == ST["READY"] and not moved:
-            request, moved = "move", True
-        assert out.faults == 0, (k, cm.fault_names(out.faults))
-        plant.advance(out.wm_ref_radps if out.drive_enable else 0.0, out.valve_a_cmd, out.valve_b_cmd, 0.0, 4)
-    assert moved and abs(plant.state.out.x_m - 0.6) < 2e-3
-
-
-def test_without_the_held_bits_the_same_late_frames_look_like_a_fault():
-    """The test above can fail: unmarked, the jumps are faults."""
-    plant_params = load_params(PLANT_YAML)
-    plant, ctrl = Plant(plant_params), cm.Controller(plant_params, cm.load_config(CONTROLLER_YAML))
-    plant.reset(0.05, 17.3e5, 25.0e5)
-    ctrl.reset(0.05)
-    request, moved, x_held = "enable", False, 0.05
-    for k in range(7000):
-        m = plant.state.out
-        x_held = m.x_m if k % LATE == 0 else x_held
-        out = ctrl.step(x_held, m.pA_Pa, m.pB_Pa, m.wm_radps, 1e-3, request,
-                        0.6 if request == "move" else math.nan)
+                        0.6 if request == "move" else math.nan,
+                        held=STALE_POSITION if marked and not fresh else 0)
         request = "none"
         if out.state == ST["READY"] and not moved:
             request, moved = "move", True
         if out.faults:
             break
         plant.advance(out.wm_ref_radps if out.drive_enable else 0.0, out.valve_a_cmd, out.valve_b_cmd, 0.0, 4)
+    return out, plant.state.out.x_m
+
+
+def test_late_frames_within_the_timeout_trip_no_rate_or_cross_check():
+    """Marked held, the rate check measures over the time since the last
+    refresh and the cross-check compares fresh positions only."""
+    out, x = late_position_run(marked=True)
+    assert out.faults == 0, cm.fault_names(out.faults)
+    assert abs(x - 0.6) < 2e-3
+
+
+def test_without_the_held_bits_the_same_late_frames_look_like_a_fault():
+    """The test above can fail: unmarked, the jumps are faults."""
+    out, _x = late_position_run(marked=False)
     assert out.faults & (FT["POSITION_FROZEN"] | FT["POSITION_RATE"]), cm.fault_names(out.faults)

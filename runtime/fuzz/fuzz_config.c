@@ -31,7 +31,10 @@ int LLVMFuzzerInitialize(int *argc, char ***argv) {
         fprintf(stderr, "fuzz_config: run from the repository root or set SVSDP_FUZZ_CONFIGS\n");
         abort();
     }
-    snprintf(g_dir, sizeof g_dir, "/tmp/svsdp-fuzz-config-XXXXXX");
+    /* mkdtemp replaces the six X of the template with a unique name */
+    const char *tmp = getenv("TMPDIR");
+    snprintf(g_dir, sizeof g_dir, "%s/svsdp-fuzz-config-%s", tmp != NULL && tmp[0] != '\0' ? tmp : "/tmp",
+             "XXXXXX");
     if (mkdtemp(g_dir) == NULL) {
         abort();
     }

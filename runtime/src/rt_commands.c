@@ -125,23 +125,24 @@ void rt_pending_push(rt_pending_t *q, const rt_command_t *c, rt_tally_t *t) {
 }
 
 void rt_pending_supersede(rt_pending_t *q, uint32_t stops_count, rt_tally_t *t) {
-    rt_pending_t kept;
-    rt_pending_init(&kept);
+    /* compact in place, in order: what came after the stops keeps its turn */
+    unsigned kept = 0;
     for (unsigned i = 0; i < q->count; ++i) {
-        const rt_command_t *c = &q->ring[(q->head + i) % RT_PENDING_MAX];
-        if ((int32_t)(stops_count - c->stops_before) > 0) {
+        const rt_command_t c = q->ring[(q->head + i) % RT_PENDING_MAX];
+        if ((int32_t)(stops_count - c.stops_before) > 0) {
             char what[48];
-            describe(c, what, sizeof what);
+            describe(&c, what, sizeof what);
             rt_tally_reject(t, RT_REASON_SUPERSEDED_BY_STOP, what);
+            if (i == 0) {
+                q->held = 0; /* the ENABLE that waited is gone */
+                q->held_until_ns = 0;
+            }
         } else {
-            kept.ring[kept.count++] = *c;
+            q->ring[(q->head + kept) % RT_PENDING_MAX] = c;
+            kept++;
         }
     }
-    const int held = q->held && kept.count > 0 && kept.ring[0].id == q->ring[q->head].id;
-    const int64_t until = q->held_until_ns;
-    *q = kept;
-    q->held = held;
-    q->held_until_ns = until;
+    q->count = kept;
 }
 
 void rt_pending_reject_all(rt_pending_t *q, int reason, rt_tally_t *t) {
@@ -169,4 +170,5 @@ void rt_pending_pop(rt_pending_t *q) {
     q->head = (q->head + 1) % RT_PENDING_MAX;
     q->count--;
     q->held = 0;
+    q->held_until_ns = 0;
 }

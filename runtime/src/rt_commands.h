@@ -81,7 +81,7 @@ typedef struct {
     rt_command_t ring[RT_PENDING_MAX];
     unsigned head, count;
     int held;                /* the head is an ENABLE waiting for fresh inputs */
-    int64_t held_until_ns;
+    int64_t held_until_ns;   /* until when (CLOCK_MONOTONIC), 0 when none waits */
 } rt_pending_t;
 
 void rt_pending_init(rt_pending_t *q);

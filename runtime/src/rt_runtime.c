@@ -157,7 +157,7 @@ static void drop_setpoint(rt_runtime_t *rt, int reason) {
 }
 
 /* Commands and setpoints from DDS; the request of this cycle in *r. */
-static void operator_request(rt_runtime_t *rt, int64_t wake_ns, int shutting_down, rt_request_t *r) {
+static void operator_request(rt_runtime_t *rt, int shutting_down, rt_request_t *r) {
     const rt_config_t *cfg = rt->cfg;
     r->request = SVSDP_REQUEST_NONE;
     r->target_m = NAN;
@@ -245,9 +245,6 @@ static void operator_request(rt_runtime_t *rt, int64_t wake_ns, int shutting_dow
             rt_pending_pop(&rt->pending);
             continue;
         }
-        if (c.kind == RT_COMMAND_ENABLE && !rt->pending.held) {
-            rt->pending.held_until_ns = wake_ns + (int64_t)llround(cfg->enable_wait_s * 1e9);
-        }
         r->request = request;
         r->target_m = target;
         r->have_cmd = 1;
@@ -261,13 +258,31 @@ static void operator_request(rt_runtime_t *rt, int64_t wake_ns, int shutting_dow
     }
 }
 
+/* An ENABLE refused INPUTS_NOT_READY may be tried again for io.enable_wait
+ * from its first refusal (the one rule for the operator's and the
+ * program's): 1 while it waits. *until_ns: 0 when no ENABLE waits. */
+static int enable_waits(int64_t *until_ns, int refused_not_ready, int64_t wake_ns, double wait_s) {
+    if (!refused_not_ready) {
+        *until_ns = 0;
+        return 0;
+    }
+    if (*until_ns == 0) {
+        *until_ns = wake_ns + (int64_t)llround(wait_s * 1e9);
+    }
+    if (wake_ns < *until_ns) {
+        return 1;
+    }
+    *until_ns = 0;
+    return 0;
+}
+
 /* The outcome of this cycle's command or setpoint, from the controller. */
 static void operator_outcome(rt_runtime_t *rt, const rt_request_t *r, int64_t wake_ns) {
     const int refusal = rt->out.refusal;
     if (r->have_cmd) {
-        if (refusal == SVSDP_REFUSAL_INPUTS_NOT_READY && r->cmd.kind == RT_COMMAND_ENABLE &&
-            wake_ns < rt->pending.held_until_ns) {
-            rt->pending.held = 1; /* again next cycle, until io.enable_wait has passed */
+        const int not_ready = refusal == SVSDP_REFUSAL_INPUTS_NOT_READY && r->cmd.kind == RT_COMMAND_ENABLE;
+        if (enable_waits(&rt->pending.held_until_ns, not_ready, wake_ns, rt->cfg->enable_wait_s)) {
+            rt->pending.held = 1; /* again next cycle */
             return;
         }
         if (refusal == SVSDP_REFUSAL_NONE) {
@@ -297,7 +312,7 @@ void rt_run(rt_runtime_t *rt) {
     int64_t next_ns = start_ns;
     int64_t stop_ns = -1;
     int quick_stop_sent = 0, disable_sent = 0;
-    int64_t program_enable_until_ns = -1;
+    int64_t program_enable_until_ns = 0;
     rt_program_init(&rt->program);
     if (rt->autostart && cfg->program_length > 0) {
         rt_program_start(&rt->program, 0);
@@ -336,7 +351,7 @@ void rt_run(rt_runtime_t *rt) {
         /* this cycle's request: the stop at exit, an operator's, the program's */
         const int stopping = stop_ns >= 0;
         rt_request_t req;
-        operator_request(rt, wake_ns, stopping, &req);
+        operator_request(rt, stopping, &req);
         if (stopping && req.request != SVSDP_REQUEST_DISABLE) {
             req.have_cmd = req.from_setpoint = 0;
             req.request = SVSDP_REQUEST_NONE;
@@ -354,9 +369,6 @@ void rt_run(rt_runtime_t *rt) {
             req.request = rt_program_next(&rt->program, cfg, t_s, rt->out.state, &target);
             req.target_m = target;
             from_program = req.request != SVSDP_REQUEST_NONE;
-            if (req.request == SVSDP_REQUEST_ENABLE && program_enable_until_ns < 0) {
-                program_enable_until_ns = wake_ns + (int64_t)llround(cfg->enable_wait_s * 1e9);
-            }
         }
 
         /* update */
@@ -376,12 +388,10 @@ void rt_run(rt_runtime_t *rt) {
         const unsigned faults_before = rt->out.faults;
         svsdp_controller_step(&rt->params, &rt->ctrl, &cin, &rt->out);
         operator_outcome(rt, &req, wake_ns);
-        if (from_program && req.request == SVSDP_REQUEST_ENABLE) {
-            if (rt->out.refusal == SVSDP_REFUSAL_INPUTS_NOT_READY && wake_ns < program_enable_until_ns) {
-                rt_program_again(&rt->program); /* the program's ENABLE waits for the inputs too */
-            } else {
-                program_enable_until_ns = -1;
-            }
+        if (from_program && req.request == SVSDP_REQUEST_ENABLE &&
+            enable_waits(&program_enable_until_ns, rt->out.refusal == SVSDP_REFUSAL_INPUTS_NOT_READY, wake_ns,
+                         cfg->enable_wait_s)) {
+            rt_program_again(&rt->program); /* the program's ENABLE waits for the inputs too */
         }
         if (rt->out.faults != 0u && faults_before == 0u) {
             rt->fault_cycle = rt->cycles;
