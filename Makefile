@@ -27,24 +27,37 @@ ARM_FLAGS := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -Os \
 
 CXX ?= g++
 CXXFLAGS_PLANT := -std=c++17 -O2 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
-	-Iharness/plant/include -isystem /usr/include/eigen3
+	-Iharness/plant/include -Ihosted/include -isystem /usr/include/eigen3
 PLANT_SRC := $(wildcard harness/plant/src/*.cpp)
 PLANT_HDR := harness/plant/include/svsdp_plant.h harness/plant/include/svsdp_vcd.h $(wildcard harness/plant/src/*.hpp)
 PLANT_OBJ := $(patsubst harness/plant/src/%.cpp,$(BUILD)/obj/plant/%.o,$(PLANT_SRC))
 PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
-PLANT_EXT_STAMP := $(BUILD)/.plant-cffi
+
+# The hosted layer (C11, POSIX, libcyaml): what a run is, for the runtime
+# and the harness alike: the configuration documents and their tables, the
+# design from them, the scenario's program; the closed-loop rollout (it
+# needs the plant: the harness's native module only).
+HOSTED_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
+	-Ilib/include -Ihosted/include -Iharness/plant/include
+HOSTED_HDR := $(wildcard hosted/include/svsdp_hosted/*.h hosted/src/*.h)
+HOSTED_SRC := $(filter-out hosted/src/rollout.c,$(wildcard hosted/src/*.c))
+HOSTED_OBJ := $(patsubst hosted/src/%.c,$(BUILD)/obj/hosted/%.o,$(HOSTED_SRC))
+HOSTED_LIB := $(BUILD)/lib/libsvsdp_hosted.a
+ROLLOUT_OBJ := $(BUILD)/obj/hosted/rollout.o
 
 # The cyclic runtime (C11, POSIX): its own sources, the code generated from
 # the DBC (cantools) and the IDL (idlc), the library, the plant (sim I/O).
-RUNTIME_SRC := $(wildcard runtime/src/*.c)
+RUNTIME_SRC := $(filter-out runtime/src/rt_io_sim.c,$(wildcard runtime/src/*.c))
 RUNTIME_HDR := $(wildcard runtime/src/*.h)
 RUNTIME_OBJ := $(patsubst runtime/src/%.c,$(BUILD)/obj/runtime/%.o,$(RUNTIME_SRC))
 GEN := $(BUILD)/gen
 GEN_SRC := $(GEN)/svsdp_dbc.c $(GEN)/svsdp.c
 GEN_OBJ := $(GEN)/svsdp_dbc.o $(GEN)/svsdp.o
 RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
-RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
-	-Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
+# the sim driver and the plant: loaded by the runtime only for --io sim
+IO_SIM_SO := $(BUILD)/lib/svsdp-io-sim.so
+RUNTIME_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
+	-Iruntime/src -Ilib/include -Ihosted/include -I$(GEN)
 
 .PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime runtime-test test run bench clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
@@ -52,7 +65,7 @@ RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GN
 
 LIB_EXT_STAMPS := $(foreach r,$(REALS),$(BUILD)/.lib-cffi-$(r))
 
-all: deps $(PLANT_EXT_STAMP) lib $(LIB_EXT_STAMPS) $(RUNTIME_BIN)
+all: deps lib $(LIB_EXT_STAMPS) $(RUNTIME_BIN) $(IO_SIM_SO)
 
 deps: deps-apt deps-venv
 
@@ -83,10 +96,13 @@ $(PLANT_LIB): $(PLANT_OBJ)
 	@mkdir -p $(dir $@)
 	ar rcs $@ $^
 
-$(PLANT_EXT_STAMP): $(PLANT_LIB) bindings/build_plant.py bindings/cdef.py $(VENV)/.stamp
-	$(PY) bindings/build_plant.py $(PLANT_LIB) $(BUILD)/cffi
-	install -m 755 $(BUILD)/cffi/svsdp/_plant_cffi*.so harness/svsdp/
-	@touch $@
+$(BUILD)/obj/hosted/%.o: hosted/src/%.c $(HOSTED_HDR) $(LIB_HDR) $(PLANT_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(HOSTED_CFLAGS) -c $< -o $@
+
+$(HOSTED_LIB): $(HOSTED_OBJ)
+	@mkdir -p $(dir $@)
+	ar rcs $@ $^
 
 lib: $(LIB_ARCHIVES)
 
@@ -100,8 +116,10 @@ $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 	@mkdir -p $$(dir $$@)
 	ar rcs $$@ $$^
 
-$(BUILD)/.lib-cffi-$(1): $(BUILD)/lib/libsvsdp_$(1).a $(LIB_HDR) bindings/build_lib.py bindings/cdef.py $(VENV)/.stamp
-	$(PY) bindings/build_lib.py $(1) $(BUILD)/lib/libsvsdp_$(1).a $(BUILD)/cffi-lib-$(1)
+$(BUILD)/.lib-cffi-$(1): $(BUILD)/lib/libsvsdp_$(1).a $(LIB_HDR) bindings/build_lib.py bindings/cdef.py $(VENV)/.stamp \
+		$(if $(filter double,$(1)),$(HOSTED_LIB) $(ROLLOUT_OBJ) $(PLANT_LIB) $(HOSTED_HDR) $(PLANT_HDR))
+	$(PY) bindings/build_lib.py $(1) $(BUILD)/cffi-lib-$(1) \
+	  $(if $(filter double,$(1)),$(ROLLOUT_OBJ) $(HOSTED_LIB) $(PLANT_LIB)) $(BUILD)/lib/libsvsdp_$(1).a
 	install -m 755 $(BUILD)/cffi-lib-$(1)/svsdp/_lib_$(1)*.so harness/svsdp/
 	@touch $$@
 
@@ -141,13 +159,22 @@ $(GEN)/svsdp.c $(GEN)/svsdp.h: configs/svsdp.idl
 $(GEN)/%.o: $(GEN)/%.c $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
 	$(CC) -std=c11 -O2 -fPIC -I$(GEN) -c $< -o $@
 
-$(BUILD)/obj/runtime/%.o: runtime/src/%.c $(RUNTIME_HDR) $(LIB_HDR) $(PLANT_HDR) $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
+$(BUILD)/obj/runtime/%.o: runtime/src/%.c $(RUNTIME_HDR) $(LIB_HDR) $(HOSTED_HDR) $(GEN)/svsdp_dbc.h $(GEN)/svsdp.h
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) -c $< -o $@
 
-$(RUNTIME_BIN): $(RUNTIME_OBJ) $(GEN_OBJ) $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB)
+# C only: the plant is not linked (nm on the binary shows no svsdp_plant_*)
+$(RUNTIME_BIN): $(RUNTIME_OBJ) $(GEN_OBJ) $(HOSTED_LIB) $(BUILD)/lib/libsvsdp_double.a
 	@mkdir -p $(dir $@)
-	$(CXX) $^ -lddsc -lcyaml -lpthread -lm -o $@
+	$(CC) $^ -lddsc -lcyaml -lpthread -ldl -lm -o $@
+
+$(BUILD)/obj/runtime/rt_io_sim.o: runtime/src/rt_io_sim.c $(RUNTIME_HDR) $(HOSTED_HDR) $(PLANT_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -Iharness/plant/include -c $< -o $@
+
+$(IO_SIM_SO): $(BUILD)/obj/runtime/rt_io_sim.o $(PLANT_LIB) $(HOSTED_LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) -shared $^ -lm -o $@
 
 runtime: deps $(RUNTIME_BIN)
 
@@ -175,11 +202,11 @@ $(BUILD)/tests/slcan_loop: runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_db
 
 # The deterministic rig of the SLCAN end-to-end tests: plant + DBC frames on a pty.
 $(BUILD)/tests/slcan_rig: runtime/tests/slcan_rig.c $(BUILD)/obj/runtime/rt_slcan.o $(BUILD)/obj/runtime/rt_config.o \
-		$(GEN)/svsdp_dbc.o $(RUNTIME_HDR) $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB)
+		$(GEN)/svsdp_dbc.o $(RUNTIME_HDR) $(HOSTED_LIB) $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(RUNTIME_CFLAGS) -c runtime/tests/slcan_rig.c -o $(BUILD)/obj/slcan_rig.o
+	$(CC) $(RUNTIME_CFLAGS) -Iharness/plant/include -c runtime/tests/slcan_rig.c -o $(BUILD)/obj/slcan_rig.o
 	$(CXX) $(BUILD)/obj/slcan_rig.o $(BUILD)/obj/runtime/rt_slcan.o $(BUILD)/obj/runtime/rt_config.o \
-	  $(GEN)/svsdp_dbc.o $(BUILD)/lib/libsvsdp_double.a $(PLANT_LIB) -lcyaml -lutil -lm -o $@
+	  $(GEN)/svsdp_dbc.o $(PLANT_LIB) $(HOSTED_LIB) $(BUILD)/lib/libsvsdp_double.a -lcyaml -lutil -lm -o $@
 
 $(BUILD)/tests/test_spsc: runtime/tests/test_spsc.c runtime/src/rt_spsc.h
 	@mkdir -p $(dir $@)
@@ -205,7 +232,7 @@ FUZZ_TARGETS := slcan commands config
 FUZZ_SECONDS ?= 60
 FUZZ_SMOKE_SECONDS ?= 3
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-	-D_GNU_SOURCE -Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
+	-D_GNU_SOURCE -Iruntime/src -Ilib/include -Ihosted/include -I$(GEN)
 FUZZ_BINS := $(foreach t,$(FUZZ_TARGETS),$(BUILD)/fuzz/fuzz_$(t))
 
 $(BUILD)/fuzz/fuzz_slcan: runtime/fuzz/fuzz_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c \
@@ -218,17 +245,18 @@ $(BUILD)/fuzz/fuzz_commands: runtime/fuzz/fuzz_commands.c runtime/src/rt_command
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lm -o $@
 
-$(BUILD)/fuzz/fuzz_config: runtime/fuzz/fuzz_config.c runtime/src/rt_config.c $(LIB_SRC) $(RUNTIME_HDR) \
-		$(LIB_HDR) $(PLANT_LIB) | deps-apt
+$(BUILD)/fuzz/fuzz_config: runtime/fuzz/fuzz_config.c runtime/src/rt_config.c $(HOSTED_SRC) $(LIB_SRC) \
+		$(RUNTIME_HDR) $(HOSTED_HDR) $(LIB_HDR) | deps-apt
 	@mkdir -p $(dir $@)
-	clang $(FUZZ_FLAGS) $(filter %.c,$^) $(PLANT_LIB) -lcyaml -lstdc++ -lm -o $@
+	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lcyaml -lm -o $@
 
 # the corpora: the seeds, and the configs with their selector byte (fuzz_config.c)
-$(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) configs/runtime.yaml configs/plant.yaml configs/controller.yaml
+FUZZ_CONFIG_SEEDS := runtime plant controller scenarios/fig9-tracking
+$(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) $(foreach f,$(FUZZ_CONFIG_SEEDS),configs/$(f).yaml)
 	@for t in $(FUZZ_TARGETS); do mkdir -p $(BUILD)/fuzz/corpus/$$t; done
 	@for t in slcan commands; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
-	@i=0; for f in runtime plant controller; do \
-	  { printf "\\$$(printf '%03o' $$i)"; cat configs/$$f.yaml; } > $(BUILD)/fuzz/corpus/config/seed-$$f.yaml; \
+	@i=0; for f in $(FUZZ_CONFIG_SEEDS); do \
+	  { printf "\\$$(printf '%03o' $$i)"; cat configs/$$f.yaml; } > $(BUILD)/fuzz/corpus/config/seed-$$(basename $$f).yaml; \
 	  i=$$((i + 1)); done
 	@touch $@
 
@@ -258,4 +286,4 @@ bench: all $(BUILD)/bench/controller_replay lib-arm $(BUILD)/tests/slcan_rig
 	$(PY) bench/bench_faults.py
 
 clean:
-	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__
+	rm -rf $(BUILD) harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__

@@ -1,6 +1,7 @@
 # The cyclic runtime (build/bin/svsdp-runtime): cycle, real time, I/O, the
 # simulated plant, the controller's files, DDS and the built-in program that
-# `make run` executes (paper fig. 9, as configs/scenarios/fig9-tracking.yaml).
+# `make run` executes (paper fig. 9: the program of
+# configs/scenarios/fig9-tracking.yaml).
 #
 # Loaded by runtime/src/rt_config.c against a schema: every key below is
 # required, unknown keys are errors, every number is a quantity
@@ -30,11 +31,7 @@ io:
   dbc: svsdp.dbc                    # the CAN database the frames are coded with
 
 sim:
-  plant: plant.yaml                 # parameters of the simulated plant (the sim driver)
-  initial:
-    position: {value: 0.05, unit: m, note: "piston position at start, fig. 9"}
-    pressure_a: {value: 17.3e5, unit: Pa, note: "chamber A gauge pressure at start (below pset: the run begins PRESSURIZING)"}
-    pressure_b: {value: 25.0e5, unit: Pa, note: "chamber B gauge pressure at start"}
+  plant: plant.yaml                 # parameters of the simulated plant (the sim driver); its initial state is the program scenario's
   load_force: {value: 0.0, unit: N, note: "constant external force, positive against extension; fig. 9 is unloaded"}
 
 controller:
@@ -49,22 +46,13 @@ dds:
   command_rate_limit: {value: 100, unit: 1/s, note: "commands per second from one writer (a burst of 10 first); more are rejected RATE_LIMITED; the stop commands are never limited"}
   config: ""                        # Cyclone DDS XML; "" with scope loopback; required with scope network
 
-# The built-in program: requests enable disable move hold resume reset_fault
-# stop quick_stop; states DISABLED PRESSURIZING READY TRACKING HOLD FAULT
-# STOPPING. It runs from the first cycle only with --io sim (when
-# program_autostart is true) or with --autostart: on real I/O nothing moves
-# until an operator sends ENABLE and then START_TRAJECTORY (its moves) or
-# MOVE_TO over DDS. A stop command or a fault ends it.
+# The built-in program: the sequence of a scenario file (requests enable
+# disable move hold resume reset_fault stop quick_stop; waits; states
+# DISABLED PRESSURIZING READY TRACKING HOLD FAULT STOPPING), whose initial
+# state is also the simulated plant's. It runs from the first cycle only
+# with --io sim (when program_autostart is true) or with --autostart: on
+# real I/O nothing moves until an operator sends ENABLE and then
+# START_TRAJECTORY (its moves) or MOVE_TO over DDS. A stop command or a
+# fault ends it.
 program_autostart: true             # --io sim: run it from the first cycle; false: wait for the commands
-program:
-  - {request: enable}
-  - {wait_state: READY}
-  - {wait: {value: 0.5, unit: s, note: "settle after pressurizing"}}
-  - {request: move, target: {value: 0.60, unit: m, note: "fig. 9 first move"}}
-  - {wait_state: READY}
-  - {wait: {value: 1.5, unit: s, note: "rest at 0.60 m"}}
-  - {request: move, target: {value: 0.15, unit: m, note: "fig. 9 second move"}}
-  - {wait_state: READY}
-  - {wait: {value: 1.0, unit: s, note: "rest at 0.15 m"}}
-  - {request: move, target: {value: 0.40, unit: m, note: "fig. 9 third move"}}
-  - {wait_state: READY}
+program: scenarios/fig9-tracking.yaml

@@ -27,6 +27,7 @@ def write_config(tmp_path: pathlib.Path, edits: dict | None = None, name: str = 
         value = doc[section][key]
         if value:
             doc[section][key] = str(CONFIGS / value)
+    doc["program"] = str(CONFIGS / doc["program"])
     doc["dds"]["domain_id"]["value"] = domain_id()
     for (section, key), value in (edits or {}).items():
         node = doc[section]

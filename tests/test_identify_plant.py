@@ -11,7 +11,7 @@ import yaml
 from mcap.writer import Writer
 
 from svsdp import identify_plant as ip
-from svsdp import plant_include, scenario
+from svsdp import scenario
 from svsdp.cli_identify_plant import add_plant_parser, identify_subparsers, register
 from svsdp.cli import main as svsdp_main
 from svsdp.config import ConfigError
@@ -159,7 +159,7 @@ def test_report_contents(identified):
 
 
 def test_fragment_round_trip(identified, truth, tmp_path):
-    """The fragment has plant.yaml's layout; merged into the base it loads
+    """The fragment has plant.yaml's layout; included by the base it loads
     with svsdp.plant.load_params and reproduces the recorded run."""
     report, fragment = identified
     doc = yaml.safe_load(fragment.read_text())
@@ -169,15 +169,11 @@ def test_fragment_round_trip(identified, truth, tmp_path):
         assert node["status"] == "derived" and node["ref"] == "identification of run.mcap"
         assert isinstance(node["value"], float)
     assert "95 % CI" in keys["pumps.p1_leakage"]["note"]
-    merged_path = tmp_path / "merged.yaml"
-    plant_include.write_merged(PLANT_YAML, [fragment], merged_path)
-    merged = load_params(merged_path)
-    for key in ip.FIT_KEYS:
-        assert merged[key] == pytest.approx(report["estimate"][key], rel=1e-6)
-    # include: in a plant YAML gives the same parameters
     base = tmp_path / "plant.yaml"
     base.write_text(f"include: [{fragment}]\n" + PLANT_YAML.read_text())
-    assert plant_include.load_params(base) == merged
+    merged = load_params(base)
+    for key in ip.FIT_KEYS:
+        assert merged[key] == pytest.approx(report["estimate"][key], rel=1e-6)
     # the merged configuration reproduces the run; the nominal one does not
     clean = truth["run"]["log"]
     sc = truth["scenario"]
@@ -314,24 +310,29 @@ def test_include_merging(tmp_path):
     two.write_text("fluid:\n  air_fraction: {value: 0.005, unit: '1', status: derived, ref: two}\n")
     base = tmp_path / "plant.yaml"
     base.write_text("include: [one.yaml, two.yaml]\n" + PLANT_YAML.read_text())
-    params = plant_include.load_params(base)
+    params = load_params(base)
     assert params["fluid.air_fraction"] == 0.005 and params["mechanics.moving_mass"] == 700.0
-    assert plant_include.merged_document(base)["fluid"]["air_fraction"]["ref"] == "two"
-    # a string include, and --set overrides after the merge
-    base.write_text("include: one.yaml\n" + PLANT_YAML.read_text())
-    assert plant_include.load_params(base, {"fluid.air_fraction": 0.006})["fluid.air_fraction"] == 0.006
+    # a fragment including another: the included one wins
+    one.write_text("include: [two.yaml]\nfluid:\n  air_fraction: {value: 0.004, unit: '1', status: derived}\n")
+    base.write_text("include: [one.yaml]\n" + PLANT_YAML.read_text())
+    assert load_params(base)["fluid.air_fraction"] == 0.005
+    # --set overrides after the merge
+    assert load_params(base, {"fluid.air_fraction": 0.006})["fluid.air_fraction"] == 0.006
     # a misspelt key in a fragment is an error naming it
     one.write_text("fluid:\n  air_fracton: {value: 0.004, unit: '1', status: derived}\n")
-    with pytest.raises(ConfigError, match="one.yaml: fluid.air_fracton: not a quantity"):
-        plant_include.load_params(base)
-    # a wrong unit is caught by the parameter table, naming the including file
+    with pytest.raises(ConfigError, match="one.yaml: fluid.air_fracton: unknown key 'air_fracton'"):
+        load_params(base)
+    # a wrong unit is caught by the parameter table, naming the fragment
     one.write_text("fluid:\n  air_fraction: {value: 0.004, unit: Pa, status: derived}\n")
-    with pytest.raises(ConfigError, match=r"plant.yaml: fluid.air_fraction: unit 'Pa' given"):
-        plant_include.load_params(base)
+    with pytest.raises(ConfigError, match=r"one.yaml: fluid.air_fraction: value 0.004 with unit 'Pa': "
+                                          r"expected unit '1'"):
+        load_params(base)
     # cycles
     one.write_text("include: [two.yaml]\n")
     two.write_text("include: [one.yaml]\n")
-    with pytest.raises(ConfigError, match="include cycle"):
-        plant_include.merged_document(base)
-    # a plant YAML without include reads as before
-    assert plant_include.merged_document(PLANT_YAML) == yaml.safe_load(PLANT_YAML.read_text())
+    with pytest.raises(ConfigError, match=r"two.yaml: include\[0\]: value 'one.yaml': include cycle"):
+        load_params(base)
+    # a plant YAML without include reads as before, and as its own keys say
+    plain = load_params(PLANT_YAML)
+    doc = yaml.safe_load(PLANT_YAML.read_text())
+    assert plain["fluid.air_fraction"] == doc["fluid"]["air_fraction"]["value"]

@@ -9,7 +9,7 @@ from conftest import FIG3_YAML, PLANT_YAML
 from svsdp import scenario
 from svsdp.config import ConfigError
 from svsdp.plant import Plant, load_params, param_table
-from svsdp._plant_cffi import lib
+from svsdp.plant import lib
 
 ROWS = param_table()
 
@@ -101,7 +101,7 @@ def test_yaml_unknown_key_is_rejected_with_file_and_key(tmp_path):
         load_params(path)
     assert info.value.file == str(path)
     assert info.value.key == "cylinder.piston_diamter"
-    assert "unknown parameter" in info.value.reason
+    assert "unknown key 'piston_diamter'" in info.value.reason and "piston_diameter" in info.value.reason
 
 
 def test_yaml_missing_unit_is_rejected(tmp_path):
@@ -110,40 +110,41 @@ def test_yaml_missing_unit_is_rejected(tmp_path):
     path = _write(tmp_path, doc)
     with pytest.raises(ConfigError) as info:
         load_params(path)
-    assert (info.value.key, info.value.reason) == ("fluid.tank_pressure", "missing unit (expected 'Pa')")
+    assert (info.value.key, info.value.reason) == ("fluid.tank_pressure",
+                                                   "value 100000 without a unit: expected unit 'Pa'")
     assert str(path) in str(info.value)
 
 
 def test_yaml_wrong_unit_is_rejected(tmp_path):
     doc = _plant_doc()
     doc["fluid"]["tank_pressure"]["unit"] = "bar"
-    with pytest.raises(ConfigError, match=r"fluid.tank_pressure: unit 'bar' given, expected 'Pa'"):
+    with pytest.raises(ConfigError, match=r"fluid.tank_pressure: value 100000 with unit 'bar': expected unit 'Pa'"):
         load_params(_write(tmp_path, doc))
 
 
 def test_yaml_missing_status_and_missing_parameter_are_rejected(tmp_path):
     doc = _plant_doc()
     del doc["pumps"]["p1_leakage"]["status"]
-    with pytest.raises(ConfigError, match=r"pumps.p1_leakage: status None"):
+    with pytest.raises(ConfigError, match=r"pumps.p1_leakage: value .* without a status: expected status one of"):
         load_params(_write(tmp_path, doc))
     doc = _plant_doc()
     del doc["drive"]["inertia"]
-    with pytest.raises(ConfigError, match=r"drive.inertia: missing parameter \(unit 'kg\*m\^2'\)"):
+    with pytest.raises(ConfigError, match=r"drive.inertia: missing: expected a quantity \{value, unit: 'kg\*m\^2'\}"):
         load_params(_write(tmp_path, doc))
 
 
 def test_yaml_non_numeric_value_is_rejected(tmp_path):
     doc = _plant_doc()
     doc["mechanics"]["moving_mass"]["value"] = "heavy"
-    with pytest.raises(ConfigError, match=r"mechanics.moving_mass: value 'heavy' is not a number \(kg\)"):
+    with pytest.raises(ConfigError, match=r"mechanics.moving_mass.value: value 'heavy'.*expected a number"):
         load_params(_write(tmp_path, doc))
 
 
 @pytest.mark.parametrize("edit, key, reason", [
-    (lambda d: d.update(durations=d["duration"]), "durations", "unknown key"),
+    (lambda d: d.update(durations=d["duration"]), "durations", "unknown key 'durations'"),
     (lambda d: d["inputs"]["speed_ref"].pop("unit"), "inputs.speed_ref", "missing unit"),
     (lambda d: d["inputs"].update(valve_c_cmd=d["inputs"]["valve_a_cmd"]), "inputs.valve_c_cmd", "unknown input"),
-    (lambda d: d["initial"]["position"].update(unit="mm"), "initial.position", "unit 'mm' given"),
+    (lambda d: d["initial"]["position"].update(unit="mm"), "initial.position", "with unit 'mm': expected unit 'm'"),
     (lambda d: d["inputs"]["speed_ref"].update(points=[[1.0, 0.0], [0.5, 1.0]]), "inputs.speed_ref.points",
      "times must not decrease"),
 ])

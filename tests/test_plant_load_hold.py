@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import PLANT_YAML
-from svsdp._plant_cffi import lib
+from svsdp.plant import lib
 from svsdp.plant import INPUT_DTYPE, Plant, load_params
 from svsdp.simulate import plant_inputs
 

@@ -32,7 +32,11 @@ def configs(tmp_path):
     for path in CONFIGS.iterdir():
         if path.is_file():
             shutil.copy(path, tmp_path / path.name)
+    shutil.copytree(CONFIGS / "scenarios", tmp_path / "scenarios")
     return tmp_path
+
+
+PROGRAM = "scenarios/fig9-tracking.yaml"   # runtime.yaml's program
 
 
 def edit(path: pathlib.Path, change) -> None:
@@ -42,7 +46,7 @@ def edit(path: pathlib.Path, change) -> None:
 
 
 def first_move(doc) -> int:
-    return next(i for i, step in enumerate(doc["program"]) if step.get("request") == "move")
+    return next(i for i, step in enumerate(doc["sequence"]) if step.get("request") == "move")
 
 
 # Each case breaks one file of the copy and returns (file, words the message must contain).
@@ -87,17 +91,40 @@ def missing_key(cfg):
 
 
 def unknown_request(cfg):
-    doc = yaml.safe_load((cfg / "runtime.yaml").read_text())
+    doc = yaml.safe_load((cfg / PROGRAM).read_text())
     i = first_move(doc)
-    edit(cfg / "runtime.yaml", lambda d: d["program"][i].update(request="jump"))
-    return "runtime.yaml", [f"program[{i}].request", "'jump'", "expected one of enable, disable, move, hold, resume"]
+    edit(cfg / PROGRAM, lambda d: d["sequence"][i].update(request="jump"))
+    return PROGRAM, [f"sequence[{i}].request", "'jump'",
+                     "expected one of enable, disable, move, hold, resume, reset_fault, stop, quick_stop"]
 
 
 def target_out_of_reach(cfg):
-    doc = yaml.safe_load((cfg / "runtime.yaml").read_text())
+    doc = yaml.safe_load((cfg / PROGRAM).read_text())
     i = first_move(doc)
-    edit(cfg / "runtime.yaml", lambda d: d["program"][i]["target"].update(value=0.69))
-    return "runtime.yaml", [f"program[{i}].target", "value 0.69 m", "expected [0.02, 0.68] m"]
+    edit(cfg / PROGRAM, lambda d: d["sequence"][i]["target"].update(value=0.69))
+    return PROGRAM, [f"sequence[{i}].target", "value 0.69 m", "expected [0.02, 0.68] m"]
+
+
+def initial_position_beyond_the_stroke(cfg):
+    edit(cfg / PROGRAM, lambda d: d["initial"]["position"].update(value=0.8))
+    return PROGRAM, ["initial.position", "value 0.8 m", "expected [0, 0.7] m (cylinder.stroke"]
+
+
+def program_missing(cfg):
+    edit(cfg / "runtime.yaml", lambda d: d.update(program="scenarios/none.yaml"))
+    return "runtime.yaml", ["program", "'scenarios/none.yaml'", "No such file", "expected a readable file"]
+
+
+def include_of_an_unknown_key(cfg):
+    (cfg / "fragment.yaml").write_text("fluid:\n  air_fracton: {value: 0.01, unit: '1', status: inferred}\n")
+    edit(cfg / "plant.yaml", lambda d: d.update(include=["fragment.yaml"]))
+    return "fragment.yaml", ["fluid.air_fracton", "unknown key 'air_fracton'", "air_fraction"]
+
+
+def include_cycle(cfg):
+    (cfg / "fragment.yaml").write_text("include: [plant.yaml]\n")
+    edit(cfg / "plant.yaml", lambda d: d.update(include=["fragment.yaml"]))
+    return "fragment.yaml", ["include", "include cycle"]
 
 
 def bad_path(cfg):
@@ -195,7 +222,8 @@ def pressure_limit_above_the_relief(cfg):
 
 
 CASES = [unknown_key, missing_unit, wrong_unit, out_of_range, not_an_integer, not_a_number, not_a_boolean,
-         missing_key, unknown_request, target_out_of_reach, bad_path, plant_out_of_range, plant_wrong_unit,
+         missing_key, unknown_request, target_out_of_reach, initial_position_beyond_the_stroke, program_missing,
+         include_of_an_unknown_key, include_cycle, bad_path, plant_out_of_range, plant_wrong_unit,
          plant_missing_parameter, plant_bad_status, plant_short_table, plant_inconsistent,
          plant_unknown_load_hold_concept, controller_wrong_unit,
          design_refused, timeout_beyond_the_can_maps_range, period_too_short, network_scope_without_a_file,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from svsdp import config, controller, scenario, vcd
-from svsdp._plant_cffi import ffi, lib
+from svsdp.plant import ffi, lib
 from svsdp.cstruct import to_record
 
 CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"

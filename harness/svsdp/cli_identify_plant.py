@@ -80,7 +80,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 def cmd_identify_plant(args) -> int:
     from . import paths
     from .identify_plant import fragment_text, identify, read_record, summary_lines
-    from .plant_include import load_params
+    from .plant import load_params
 
     base_path = pathlib.Path(getattr(args, "plant", None) or paths.config_dir() / "plant.yaml")
     quiet = bool(getattr(args, "quiet", False))

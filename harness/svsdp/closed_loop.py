@@ -1,5 +1,9 @@
-"""Closed-loop runs: the C99 controller on the C++ plant, one control period
-at a time (read, update, write), and their summary."""
+"""Closed-loop runs: the C99 controller on the C++ plant, and their summary.
+
+Two paths, one cycle: the C rollout (svsdp_rollout_run, hosted/), which
+steps a whole scenario in C, and the per-cycle path, which steps the same
+controller, plant and sequencer from Python one control period at a time
+(read, update, write) for tests that need a hand in each cycle."""
 from __future__ import annotations
 
 import math
@@ -8,51 +12,123 @@ import time
 import numpy as np
 
 from . import energy
-from .controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, STATES, Controller, fault_names
+from .controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, REQUESTS, STATES, Controller, fault_names
 from .cstruct import dtype_of, to_record
-from ._plant_cffi import ffi as plant_ffi
-from .plant import OUTPUT_DTYPE, Plant
+from .plant import OUTPUT_DTYPE, Plant, PlantError, ffi as plant_ffi, lib as plant_lib
 from .scenario import Scenario
 
+REQUEST_NAMES = {code: name for name, code in REQUESTS.items()}
 
-class Sequencer:
-    """Steps through a scenario's sequence of requests and waits."""
 
-    def __init__(self, steps: list[dict]):
-        self.steps = list(steps)
-        self.index = 0
-        self.wait_until_s = None
-        self.events: list[dict] = []
+class Program:
+    """The hosted layer's sequencer (svsdp_program_next) over a scenario's
+    program: the runtime's and the C rollout's, stepped from Python."""
+
+    def __init__(self, scenario: Scenario):
+        self._scenario = scenario.program
+        self._program = plant_ffi.new("svsdp_program_t *")
+        self._target = plant_ffi.new("double *")
+        plant_lib.svsdp_program_init(self._program)
+        plant_lib.svsdp_program_start(self._program, 0)
 
     def next_request(self, t_s: float, state: int):
         """The request for this cycle, as (name, target_m), or None."""
-        while self.index < len(self.steps):
-            step = self.steps[self.index]
-            if "request" in step:
-                self.index += 1
-                return step["request"], step.get("target_m", math.nan)
-            if "wait_state" in step:
-                if STATES[state] != step["wait_state"]:
-                    return None
-            else:
-                if self.wait_until_s is None:
-                    self.wait_until_s = t_s + step["wait"] if "wait" in step else step["wait_until"]
-                if t_s + 1e-12 < self.wait_until_s:
-                    return None
-                self.wait_until_s = None
-            self.index += 1
-        return None
+        code = plant_lib.svsdp_program_next(self._program, self._scenario, t_s, state, self._target)
+        return (REQUEST_NAMES[code], self._target[0]) if code else None
+
+    @property
+    def done(self) -> bool:
+        return not plant_lib.svsdp_program_running(self._program, self._scenario)
 
 
-def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, progress: bool = False) -> dict:
-    """Simulate a closed-loop scenario; logs every control period. progress:
-    a progress bar on stderr (svsdp.progress) when the run takes over a second."""
-    from .progress import progress as progress_bar
-
+def _substeps(scenario: Scenario, plant: Plant) -> int:
     period = scenario.control_period_s
     substeps = int(round(period / plant.dt_s))
     if substeps < 1 or abs(substeps * plant.dt_s - period) > 1e-12:
         raise ValueError(f"control period {period} s is not a multiple of the plant step {plant.dt_s} s")
+    return substeps
+
+
+def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, progress: bool = False,
+                    per_cycle: bool = False) -> dict:
+    """Simulate a closed-loop scenario; logs every control period. progress:
+    a progress bar on stderr (svsdp.progress) when the run takes over a
+    second. The C rollout runs it unless per_cycle (or a float controller,
+    which the rollout does not link): the per-cycle path gives the same
+    result within 1e-9 m (tests/test_closed_loop.py)."""
+    if per_cycle or controller.real != "double":
+        return run_closed_loop_per_cycle(scenario, plant, controller, progress)
+    return run_rollout(scenario, plant, controller, progress)
+
+
+def _events(scenario: Scenario, request: np.ndarray, target: np.ndarray, refusal: np.ndarray):
+    requests, refusals = [], []
+    for k in np.flatnonzero(request):
+        t_s = k * scenario.control_period_s
+        name = REQUEST_NAMES[int(request[k])]
+        requests.append({"t_s": t_s, "request": name, "target_m": float(target[k])})
+        if refusal[k] != 0:
+            refusals.append({"t_s": t_s, "request": name, "refusal": int(refusal[k])})
+    return requests, refusals
+
+
+def run_rollout(scenario: Scenario, plant: Plant, controller: Controller, progress: bool = False) -> dict:
+    """The closed loop stepped in C over the whole scenario (svsdp_rollout_run)
+    in slices of 1 % for the progress bar; the plant and controller objects
+    hold the final state afterwards."""
+    from .progress import progress as progress_bar
+
+    ffi, lib = plant_ffi, plant_lib
+    period = scenario.control_period_s
+    n = int(round(scenario.duration_s / period))
+    model = ffi.new("svsdp_rollout_model_t *")
+    model.plant, model.controller, model.scenario = plant.model, controller.params, scenario.program
+    model.plant_step_s, model.substeps = plant.dt_s, _substeps(scenario, plant)
+    state = ffi.new("svsdp_rollout_state_t *")
+    rc = lib.svsdp_rollout_init(model, state)
+    if rc != lib.SVSDP_PLANT_OK:
+        raise PlantError(rc, "rollout init")
+    ctrl_dtype = dtype_of(controller.ffi, "svsdp_controller_outputs_t")
+    plant_log = np.zeros(n, dtype=OUTPUT_DTYPE)
+    ctrl_log = np.zeros(n, dtype=ctrl_dtype)
+    request = np.zeros(n, dtype=np.int32)
+    target = np.zeros(n)
+    load = np.ascontiguousarray(scenario.input_at("load_force", (np.arange(n) + 0.5) * period), dtype=float)
+    pointers = {"plant": ffi.cast("svsdp_plant_outputs_t *", ffi.from_buffer(plant_log)),
+                "controller": ffi.cast("svsdp_controller_outputs_t *", ffi.from_buffer(ctrl_log)),
+                "request": ffi.cast("int32_t *", ffi.from_buffer(request)),
+                "target_m": ffi.cast("double *", ffi.from_buffer(target))}
+    load_c = ffi.cast("double *", ffi.from_buffer(load))
+    log = ffi.new("svsdp_rollout_log_t *")
+    done = ffi.new("long *")
+    chunk = max(1, n // 100)
+    start = time.perf_counter()
+    with progress_bar(n, f"simulate {scenario.name}", quiet=not progress, unit="cycle") as bar:
+        for k in range(0, n, chunk):
+            m = min(chunk, n - k)
+            for name, pointer in pointers.items():
+                setattr(log, name, pointer + k)
+            rc = lib.svsdp_rollout_run(model, state, load_c + k, m, log, done)
+            if rc != lib.SVSDP_PLANT_OK:
+                raise PlantError(rc, f"rollout stopped in cycle {k + done[0]} (t = {state.plant.t_s:.6f} s)")
+            bar.update(m)
+    wall = time.perf_counter() - start
+    ffi.memmove(plant.state, ffi.addressof(state.plant), ffi.sizeof("svsdp_plant_state_t"))
+    ffi.memmove(controller.state, ffi.addressof(state.controller), ffi.sizeof("svsdp_controller_state_t"))
+    ffi.memmove(controller.outputs, ffi.addressof(state.out), ffi.sizeof("svsdp_controller_outputs_t"))
+    requests, refusals = _events(scenario, request, target, ctrl_log["refusal"])
+    return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
+            "cavitation_events": int(state.plant.cavitation_events), "refusals": refusals, "requests": requests,
+            "sequence_done": not lib.svsdp_program_running(ffi.addressof(state.program), scenario.program)}
+
+
+def run_closed_loop_per_cycle(scenario: Scenario, plant: Plant, controller: Controller,
+                              progress: bool = False) -> dict:
+    """The closed loop stepped from Python, one control period at a time."""
+    from .progress import progress as progress_bar
+
+    period = scenario.control_period_s
+    substeps = _substeps(scenario, plant)
     n = int(round(scenario.duration_s / period))
     plant.reset(scenario.x0_m, scenario.pA0_Pa, scenario.pB0_Pa)
     controller.reset(scenario.x0_m)
@@ -60,7 +136,7 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, pr
     plant_log = np.zeros(n, dtype=OUTPUT_DTYPE)
     ctrl_log = np.zeros(n, dtype=ctrl_dtype)
     load = scenario.input_at("load_force", (np.arange(n) + 0.5) * period)
-    sequencer = Sequencer(scenario.sequence)
+    sequencer = Program(scenario)
     refusals, requests = [], []
     state = 0
     chunk = max(1, n // 100)   # the bar moves in 1 % steps: no cost per cycle
@@ -92,7 +168,7 @@ def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, pr
     wall = time.perf_counter() - start
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(plant.state.cavitation_events), "refusals": refusals,
-            "requests": requests, "sequence_done": sequencer.index >= len(sequencer.steps)}
+            "requests": requests, "sequence_done": sequencer.done}
 
 
 MOVING_STATES = (STATES.index("TRACKING"), STATES.index("HOLD"))

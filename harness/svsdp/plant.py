@@ -8,7 +8,11 @@ import numpy as np
 
 from . import config
 from .cstruct import dtype_of
-from ._plant_cffi import ffi, lib
+from .lib import load as _load_native
+
+# the plant lives in the double build's native module, with the library
+# and the hosted layer (configuration, design, rollout)
+ffi, lib = _load_native("double")
 
 ERRORS = {
     lib.SVSDP_PLANT_E_NULL: "null pointer",
@@ -33,37 +37,79 @@ class PlantError(RuntimeError):
 
 
 def param_table() -> list[dict]:
-    """The plant's parameter table: name, unit, min, max, offset, count."""
-    rows = []
-    for i in range(lib.svsdp_plant_param_count()):
-        info = lib.svsdp_plant_param_info(i)
-        rows.append({"name": ffi.string(info.name).decode(), "unit": ffi.string(info.unit).decode(),
-                     "min": info.min, "max": info.max, "offset": info.offset, "count": info.count})
-    return rows
+    """The plant document's table (hosted/: svsdp_plant_params_table): name,
+    unit, min, max, offset, count."""
+    count = ffi.new("size_t *")
+    rows = lib.svsdp_plant_params_table(count)
+    return [{"name": ffi.string(rows[i].key).decode(), "unit": ffi.string(rows[i].unit).decode(),
+             "min": rows[i].min, "max": rows[i].max, "offset": rows[i].offset, "count": rows[i].count}
+            for i in range(count[0])]
+
+
+def override_items(overrides: dict | None) -> tuple[list, object, int]:
+    """--set overrides {dotted.key: value} as svsdp_config_override_t[]
+    (values as text), with the cdata that keeps the strings alive."""
+    texts = []
+    for key, value in (overrides or {}).items():
+        if isinstance(value, (list, tuple)):
+            text = "[" + ", ".join(repr(float(v)) if not isinstance(v, bool) else str(v) for v in value) + "]"
+        elif isinstance(value, bool):
+            text = str(value).lower()
+        elif isinstance(value, (int, float)):
+            text = repr(float(value))
+        else:
+            text = str(value)
+        texts.append((ffi.new("char[]", str(key).encode()), ffi.new("char[]", text.encode())))
+    items = ffi.new("svsdp_config_override_t[]", max(1, len(texts)))
+    for i, (key, text) in enumerate(texts):
+        items[i].key, items[i].value = key, text
+    return texts, items, len(texts)
+
+
+def raise_config_error(err) -> None:
+    """A failed hosted loader's svsdp_config_error_t as ConfigError."""
+    raise config.ConfigError(ffi.string(err.file).decode(), ffi.string(err.key).decode() or "(file)",
+                             ffi.string(err.reason).decode())
+
+
+def params_to_dict(raw) -> dict[str, float | list[float] | str]:
+    """svsdp_plant_params_t as {plant.yaml key: value} (lists for tables)."""
+    base = ffi.cast("char *", raw)
+    values: dict = {}
+    for row in param_table():
+        data = ffi.cast("double *", base + row["offset"])
+        values[row["name"]] = [data[k] for k in range(row["count"])] if row["count"] > 1 else data[0]
+    values[CONCEPT_KEY] = HOLD_CONCEPTS[raw.load_hold_concept]
+    return values
+
+
+def params_struct(params: dict, source: str = "parameters"):
+    """{plant.yaml key: value} as a new svsdp_plant_params_t."""
+    raw = ffi.new("svsdp_plant_params_t *")
+    base = ffi.cast("char *", raw)
+    for row in param_table():
+        value = params[row["name"]]
+        dst = ffi.cast("double *", base + row["offset"])
+        for k, v in enumerate(value if row["count"] > 1 else [value]):
+            dst[k] = v
+    concept = params.get(CONCEPT_KEY, "none")
+    if concept not in HOLD_CONCEPTS:
+        raise ValueError(f"{source}: plant parameter '{CONCEPT_KEY}' = {concept!r} is not one of "
+                         f"{', '.join(HOLD_CONCEPTS)}")
+    raw.load_hold_concept = HOLD_CONCEPTS.index(concept)
+    return raw
 
 
 def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict[str, float | list[float]]:
-    """Read a plant YAML against the parameter table (units and status
-    checked); overrides {dotted.key: value} replace values first."""
-    from .plant_include import merged_document  # `include:` fragments (identification results)
-    doc = config.apply_overrides(merged_document(path), overrides or {}, path)
-    table = {row["name"]: row for row in param_table()}
-    values: dict[str, float | list[float] | str] = {}
-    concept = doc.get("load_hold", {}).pop("concept", None) if isinstance(doc.get("load_hold"), dict) else None
-    if concept not in HOLD_CONCEPTS:
-        raise config.ConfigError(path, CONCEPT_KEY, f"{concept!r} is not one of {', '.join(HOLD_CONCEPTS)}")
-    values[CONCEPT_KEY] = concept
-    for key, node in config.iter_quantities(doc):
-        row = table.get(key)
-        if row is None:
-            raise config.ConfigError(path, key, f"unknown parameter; known: {', '.join(sorted(table))}")
-        values[key] = config.quantity(path, key, node, row["unit"],
-                                      length=row["count"] if row["count"] > 1 else None,
-                                      require_status=True)
-    missing = sorted(set(table) - set(values) - {CONCEPT_KEY})
-    if missing:
-        raise config.ConfigError(path, missing[0], f"missing parameter (unit '{table[missing[0]]['unit']}')")
-    return values
+    """A plant YAML with its `include:` fragments, through the one loader the
+    runtime uses too (svsdp_config_load_plant: units, ranges, status and the
+    plant's own checks); overrides {dotted.key: value} replace values first."""
+    _keep, items, n = override_items(overrides)
+    raw = ffi.new("svsdp_plant_params_t *")
+    err = ffi.new("svsdp_config_error_t *")
+    if lib.svsdp_config_load_plant(str(path).encode(), items, n, raw, err) != 0:
+        raise_config_error(err)
+    return params_to_dict(raw)
 
 
 OUTPUT_DTYPE = dtype_of(ffi, "svsdp_plant_outputs_t")
@@ -75,18 +121,7 @@ class Plant:
 
     def __init__(self, params: dict[str, float | list[float]], source: str = "parameters"):
         self.params = dict(params)
-        self._raw = ffi.new("svsdp_plant_params_t *")
-        base = ffi.cast("char *", self._raw)
-        for row in param_table():
-            value = self.params[row["name"]]
-            dst = ffi.cast("double *", base + row["offset"])
-            for k, v in enumerate(value if row["count"] > 1 else [value]):
-                dst[k] = v
-        concept = self.params.get(CONCEPT_KEY, "none")
-        if concept not in HOLD_CONCEPTS:
-            raise ValueError(f"{source}: plant parameter '{CONCEPT_KEY}' = {concept!r} is not one of "
-                             f"{', '.join(HOLD_CONCEPTS)}")
-        self._raw.load_hold_concept = HOLD_CONCEPTS.index(concept)
+        self._raw = params_struct(self.params, source)
         self.model = ffi.new("svsdp_plant_model_t *")
         err = ffi.new("char[256]")
         rc = lib.svsdp_plant_create(self.model, self._raw, err, 256)
@@ -135,10 +170,9 @@ class Plant:
         inputs.wm_ref_radps, inputs.valve_a_cmd, inputs.valve_b_cmd = wm_ref_radps, valve_a_cmd, valve_b_cmd
         inputs.load_force_N = load_force_N
         inputs.hold_valve_a_cmd, inputs.hold_valve_b_cmd = hold_valve_a_cmd, hold_valve_b_cmd
-        for _ in range(n_steps):
-            rc = lib.svsdp_plant_step(self.model, self.state, inputs, self.dt_s)
-            if rc != lib.SVSDP_PLANT_OK:
-                raise PlantError(rc, f"step at t = {self.state.t_s:.6f} s")
+        rc = lib.svsdp_plant_advance(self.model, self.state, inputs, n_steps, self.dt_s)
+        if rc != lib.SVSDP_PLANT_OK:
+            raise PlantError(rc, f"step at t = {self.state.t_s:.6f} s")
 
     def rollout(self, inputs: np.ndarray, log_every: int = 1, dt_s: float | None = None) -> np.ndarray:
         """Run len(inputs) steps (a structured array of INPUT_DTYPE); return the

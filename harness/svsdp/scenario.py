@@ -7,7 +7,6 @@ import pathlib
 import numpy as np
 
 from . import config
-from . import controller as controller_names
 
 # input name -> (unit, field of svsdp_plant_inputs_t)
 INPUTS = {
@@ -24,12 +23,12 @@ MODE_INPUTS = {"open-loop": {"speed_ref", "valve_a_cmd", "valve_b_cmd", "load_fo
                              "hold_valve_b_cmd"},
                "closed-loop": {"load_force"},
                "level-only": {"load_flow", "load_force"}}
-REQUESTS = tuple(name for name in controller_names.REQUESTS if name != "none")
-STATE_NAMES = tuple(controller_names.STATES)
-INITIAL = {"position": "m", "pressure_a": "Pa", "pressure_b": "Pa"}
-TOP_KEYS = {"scenario", "description", "mode", "duration", "log_period", "control_period", "initial", "inputs", "plant",
-            "sequence"}
+MODES = ("open-loop", "closed-loop", "level-only")   # SVSDP_MODE_* order
 TABLE_KEYS = {"unit", "interpolation", "points"}
+# the keys the harness reads itself; the others (name, mode, duration,
+# periods, initial state, sequence) are the hosted layer's
+# (svsdp_scenario_load), which the runtime reads its program with
+HARNESS_KEYS = ("inputs", "plant")
 
 
 @dataclasses.dataclass
@@ -60,7 +59,7 @@ class Scenario:
     inputs: dict[str, Table]
     mode: str = "open-loop"
     control_period_s: float = 1e-3
-    sequence: list = dataclasses.field(default_factory=list)
+    program: object = None          # svsdp_scenario_t (cdata): the sequence, for the C sequencer and rollout
     plant_overrides: dict = dataclasses.field(default_factory=dict)  # `plant:` {dotted.key: value}
 
     def input_at(self, name: str, t_s: np.ndarray) -> np.ndarray:
@@ -69,80 +68,36 @@ class Scenario:
 
 
 def load(path: str | pathlib.Path, overrides: dict | None = None) -> Scenario:
+    """A scenario file: its run (name, mode, duration, periods, initial
+    state, sequence) through the hosted loader, with the overrides of those
+    keys; its input tables and plant settings here."""
+    from .plant import ffi, lib, override_items, raise_config_error
+
     path = pathlib.Path(path)
-    doc = config.apply_overrides(config.load_yaml(path), overrides or {}, path)
-    for key in doc:
-        if key not in TOP_KEYS:
-            raise config.ConfigError(path, key, f"unknown key; allowed {sorted(TOP_KEYS)}")
-    for key in ("scenario", "duration", "initial", "inputs"):
-        if key not in doc:
-            raise config.ConfigError(path, key, "missing")
-    duration = config.quantity(path, "duration", doc["duration"], "s")
-    log_period = config.quantity(path, "log_period", doc.get("log_period", {"value": 1e-3, "unit": "s"}), "s")
-    if duration <= 0:
-        raise config.ConfigError(path, "duration", f"{duration} s must be positive")
-    if log_period <= 0:
-        raise config.ConfigError(path, "log_period", f"{log_period} s must be positive")
-    initial = doc["initial"]
-    if not isinstance(initial, dict):
-        raise config.ConfigError(path, "initial", "expected a mapping")
-    for key in initial:
-        if key not in INITIAL:
-            raise config.ConfigError(path, f"initial.{key}", f"unknown key; allowed {sorted(INITIAL)}")
-    init = {key: config.quantity(path, f"initial.{key}", initial.get(key), unit) for key, unit in INITIAL.items()}
-    mode = doc.get("mode", "open-loop")
-    if mode not in MODE_INPUTS:
-        raise config.ConfigError(path, "mode", f"{mode!r}; expected one of {sorted(MODE_INPUTS)}")
+    overrides = overrides or {}
+    ours = {k: v for k, v in overrides.items() if k.split(".")[0] in HARNESS_KEYS}
+    _keep, items, n = override_items({k: v for k, v in overrides.items() if k not in ours})
+    program = ffi.new("svsdp_scenario_t *")
+    err = ffi.new("svsdp_config_error_t *")
+    if lib.svsdp_scenario_load(str(path).encode(), items, n, program, err) != 0:
+        raise_config_error(err)
+    doc = config.apply_overrides(config.load_yaml(path), ours, path)
+    mode = MODES[program.mode]
     tables = {}
-    for name, node in (doc["inputs"] or {}).items():
+    for name, node in (doc.get("inputs") or {}).items():
         key = f"inputs.{name}"
         if name not in MODE_INPUTS[mode]:
             raise config.ConfigError(path, key, f"unknown input for mode {mode}; allowed {sorted(MODE_INPUTS[mode])}")
         tables[name] = _table(path, key, node, INPUTS[name][0])
-    control_period = config.quantity(path, "control_period",
-                                     doc.get("control_period", {"value": 1e-3, "unit": "s"}), "s")
-    if control_period <= 0:
-        raise config.ConfigError(path, "control_period", f"{control_period} s must be positive")
-    sequence = [_sequence_step(path, f"sequence[{i}]", step) for i, step in enumerate(doc.get("sequence") or [])]
-    if sequence and mode != "closed-loop":
-        raise config.ConfigError(path, "sequence", f"only closed-loop scenarios have a sequence (mode {mode})")
     # plant settings the scenario is about (e.g. load_hold.concept), as --set
     # would give them; --set still has the last word
     plant = doc.get("plant") or {}
     if not isinstance(plant, dict) or not all(isinstance(k, str) for k in plant):
         raise config.ConfigError(path, "plant", "expected a mapping {dotted.plant.key: value}")
-    return Scenario(name=str(doc["scenario"]), description=str(doc.get("description", "")), path=path,
-                    duration_s=duration, log_period_s=log_period, x0_m=init["position"],
-                    pA0_Pa=init["pressure_a"], pB0_Pa=init["pressure_b"], inputs=tables, mode=mode,
-                    control_period_s=control_period, sequence=sequence, plant_overrides=dict(plant))
-
-
-def _sequence_step(path, key: str, step) -> dict:
-    """One step of a closed-loop sequence: a request, or a wait."""
-    if not isinstance(step, dict) or len(set(step) & {"request", "wait", "wait_state", "wait_until"}) != 1:
-        raise config.ConfigError(path, key, "expected one of {request: NAME[, target]}, {wait: DURATION}, "
-                                            "{wait_state: STATE}, {wait_until: TIME}")
-    if "request" in step:
-        name = step["request"]
-        if name not in REQUESTS:
-            raise config.ConfigError(path, f"{key}.request", f"{name!r}; expected one of {list(REQUESTS)}")
-        allowed = {"request", "target"} if name == "move" else {"request"}
-        if set(step) - allowed:
-            raise config.ConfigError(path, key, f"unknown field(s) {sorted(set(step) - allowed)}")
-        if name == "move":
-            if "target" not in step:
-                raise config.ConfigError(path, f"{key}.target", "a move needs a target (unit 'm')")
-            return {"request": name, "target_m": config.quantity(path, f"{key}.target", step["target"], "m")}
-        return {"request": name}
-    if "wait_state" in step:
-        if step["wait_state"] not in STATE_NAMES:
-            raise config.ConfigError(path, f"{key}.wait_state", f"{step['wait_state']!r}; expected one of {list(STATE_NAMES)}")
-        return {"wait_state": step["wait_state"]}
-    kind = "wait" if "wait" in step else "wait_until"
-    seconds = config.quantity(path, f"{key}.{kind}", step[kind], "s")
-    if seconds < 0:
-        raise config.ConfigError(path, f"{key}.{kind}", f"{seconds} s must not be negative")
-    return {kind: seconds}
+    return Scenario(name=ffi.string(program.name).decode(), description=str(doc.get("description", "")), path=path,
+                    duration_s=program.duration_s, log_period_s=program.log_period_s, x0_m=program.x0_m,
+                    pA0_Pa=program.pA0_Pa, pB0_Pa=program.pB0_Pa, inputs=tables, mode=mode,
+                    control_period_s=program.control_period_s, program=program, plant_overrides=dict(plant))
 
 
 def _table(path, key: str, node, unit: str) -> Table:

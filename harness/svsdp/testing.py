@@ -115,6 +115,7 @@ def write_runtime_config(directory: str | os.PathLike, *, base: str | os.PathLik
         value = doc.get(section, {}).get(key)
         if value:
             doc[section][key] = str((base.parent / value).resolve())
+    doc["program"] = str((base.parent / doc["program"]).resolve())  # the scenario of the built-in program
     overrides = overrides or {}
     unknown = set(overrides) - {"plant", "controller"}
     if unknown:
@@ -244,8 +245,8 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
 
     io: "sim" (the runtime simulates the plant) or "slcan": the deterministic
     rig (svsdp.rig.Rig) plays drive, valves and sensors with the configured
-    plant from `initial` (x_m, pA_Pa, pB_Pa; default the config's
-    sim.initial), lock-stepped with the runtime's frames, on a pty the
+    plant from `initial` (x_m, pA_Pa, pB_Pa; default the initial state of
+    the program's scenario), lock-stepped with the runtime's frames, on a pty the
     runtime opens (--io slcan:PTY), with io.input_timeout_periods =
     SLCAN_INPUT_TIMEOUT_PERIODS unless `edits` set it; silent: the rig sends no feedback until rt.rig.inject("talk")
     (a bus where nothing answers). Anything else is passed as --io as it is."""

@@ -16,11 +16,10 @@ import numpy as np
 
 from . import config
 from . import lib as libmod
-from ._plant_cffi import ffi, lib
-from .closed_loop import Sequencer
+from .closed_loop import Program
 from .controller import STATES
 from .cstruct import dtype_of
-from .plant import Plant, PlantError
+from .plant import Plant, PlantError, ffi, lib
 from .scenario import Scenario
 
 # configs/vcd.yaml keys read by the Python controller (the others are the C table's)
@@ -34,7 +33,7 @@ def param_table() -> list[dict]:
     rows = []
     for i in range(lib.svsdp_vcd_param_count()):
         info = lib.svsdp_vcd_param_info(i)
-        rows.append({"name": ffi.string(info.name).decode(), "unit": ffi.string(info.unit).decode(),
+        rows.append({"name": ffi.string(info.key).decode(), "unit": ffi.string(info.unit).decode(),
                      "min": info.min, "max": info.max, "offset": info.offset})
     return rows
 
@@ -268,7 +267,7 @@ def run_vcd(scenario: Scenario, plant_params: dict, vcd_values: dict, trajectory
              "load_force_N", "power_in_W", "power_out_W", "throttling_loss_W"]
     log = {name: np.zeros(n) for name in names}
     log["state"] = np.zeros(n, dtype=np.int32)
-    sequencer = Sequencer(scenario.sequence)
+    sequencer = Program(scenario)
     requests, refusals = [], []
     energy_in, u_clamped = 0.0, 0
     start = time.perf_counter()
@@ -294,7 +293,7 @@ def run_vcd(scenario: Scenario, plant_params: dict, vcd_values: dict, trajectory
         energy_in += vcd.advance(u, float(load[k]), substeps)
     wall = time.perf_counter() - start
     return log | {"energy_in_J": energy_in, "wall_time_s": wall,
-                  "sequence_done": sequencer.index >= len(sequencer.steps), "requests": requests,
+                  "sequence_done": sequencer.done, "requests": requests,
                   "refusals": refusals, "u_clamped_cycles": u_clamped, "cavitation_events": int(vcd.state.cavitation_events), "kx_ps": ctrl.kx_ps}
 
 

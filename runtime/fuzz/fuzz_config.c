@@ -3,8 +3,8 @@
  * (rt_config_load: libcyaml against the schemas, the unit and range
  * tables, the checks across files) on arbitrary YAML. The first byte picks
  * the document the rest replaces: 0 runtime.yaml, 1 plant.yaml, 2
- * controller.yaml; the other two are the project's own (configs/, or
- * $SVSDP_FUZZ_CONFIGS), linked into a scratch folder once. Checks: a
+ * controller.yaml, 3 the program's scenario; the others are the project's
+ * own (configs/, or $SVSDP_FUZZ_CONFIGS), linked into a scratch folder once. Checks: a
  * refusal leaves a message naming the file, success leaves a configuration
  * inside the documented ranges, nothing leaks (LeakSanitizer).
  */
@@ -15,12 +15,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "rt_config.h"
 
 static char g_dir[PATH_MAX];          /* the scratch folder (a fuzzer's globals are its own) */
-static const char *const g_files[] = {"runtime.yaml", "plant.yaml", "controller.yaml"};
+static const char *const g_files[] = {"runtime.yaml", "plant.yaml", "controller.yaml",
+                                      "scenarios/fig9-tracking.yaml"};
+#define N_FILES 4
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
     (void)argc;
@@ -38,7 +41,13 @@ int LLVMFuzzerInitialize(int *argc, char ***argv) {
     if (mkdtemp(g_dir) == NULL) {
         abort();
     }
-    const char *const linked[] = {"plant.yaml", "controller.yaml", "svsdp.dbc", "runtime.yaml"};
+    char scenarios[PATH_MAX + 16];
+    snprintf(scenarios, sizeof scenarios, "%s/scenarios", g_dir);
+    if (mkdir(scenarios, 0700) != 0) {
+        abort();
+    }
+    const char *const linked[] = {"plant.yaml", "controller.yaml", "svsdp.dbc", "runtime.yaml",
+                                  "scenarios/fig9-tracking.yaml"};
     for (size_t i = 0; i < sizeof linked / sizeof linked[0]; ++i) {
         char from[PATH_MAX * 2], to[PATH_MAX * 2];
         snprintf(from, sizeof from, "%s/%s", src, linked[i]);
@@ -63,7 +72,8 @@ static void place(const char *name, const uint8_t *text, size_t n, int fuzzed) {
         fwrite(text, 1, n, f);
         fclose(f);
     } else {
-        snprintf(orig, sizeof orig, "%s.orig", name);
+        const char *base = strrchr(name, '/');
+        snprintf(orig, sizeof orig, "%s.orig", base != NULL ? base + 1 : name);
         if (symlink(orig, path) != 0) {
             abort();
         }
@@ -75,8 +85,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (size < 1) {
         return 0;
     }
-    const int which = data[0] % 3;
-    for (int i = 0; i < 3; ++i) {
+    const int which = data[0] % N_FILES;
+    for (int i = 0; i < N_FILES; ++i) {
         place(g_files[i], data + 1, size - 1, i == which);
     }
     char dbc[PATH_MAX * 2];
@@ -92,7 +102,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         assert(cfg.period_s >= RT_PERIOD_MIN_S && cfg.period_s <= RT_PERIOD_MAX_S);
         assert(cfg.input_timeout_periods >= 1 && cfg.input_timeout_periods <= RT_INPUT_TIMEOUT_PERIODS_MAX);
         assert(isfinite(cfg.stop_time_s) && cfg.stop_time_s > 0.0);
-        assert(cfg.program_length >= 0 && cfg.program_length <= RT_PROGRAM_MAX);
+        assert(cfg.program.length >= 0 && cfg.program.length <= SVSDP_PROGRAM_MAX);
     }
     return 0;
 }

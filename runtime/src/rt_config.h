@@ -1,7 +1,8 @@
 /*
  * rt_config.h - the runtime's configuration (configs/runtime.yaml and the
- * plant and controller YAMLs it names), loaded once at start-up with
- * libcyaml against a schema. Everything the cycle needs is plain data here.
+ * plant, controller and scenario YAMLs it names), loaded once at start-up
+ * with the project's document reader (hosted/). Everything the cycle needs
+ * is plain data here.
  */
 #ifndef SVSDP_RT_CONFIG_H
 #define SVSDP_RT_CONFIG_H
@@ -9,9 +10,9 @@
 #include <stddef.h>
 
 #include "svsdp/design.h"
-#include "svsdp_plant.h"
+#include "svsdp_hosted/plant_params.h"
+#include "svsdp_hosted/program.h"
 
-#define RT_PROGRAM_MAX 64
 #define RT_PATH_MAX 512
 
 /* Ranges of the values other modules also check (one definition). */
@@ -26,21 +27,6 @@ typedef enum {
     RT_DDS_LOOPBACK = 0,  /* this host only (a built-in loopback configuration unless dds.config names one) */
     RT_DDS_NETWORK = 1    /* what the file dds.config says (required): any host on the domain may command */
 } rt_dds_scope_t;
-
-/* One step of the built-in program (what `make run` executes). */
-typedef enum {
-    RT_STEP_REQUEST = 0,     /* issue request (svsdp_request_t) with target_m */
-    RT_STEP_WAIT = 1,        /* wait seconds */
-    RT_STEP_WAIT_STATE = 2   /* wait until the controller state is `state` */
-} rt_step_kind_t;
-
-typedef struct {
-    rt_step_kind_t kind;
-    int request;             /* svsdp_request_t, for RT_STEP_REQUEST */
-    double target_m;         /* for a move */
-    double seconds;          /* for RT_STEP_WAIT */
-    int state;               /* svsdp_state_t, for RT_STEP_WAIT_STATE */
-} rt_program_step_t;
 
 typedef struct {
     char source_path[RT_PATH_MAX];       /* the runtime YAML itself */
@@ -69,7 +55,8 @@ typedef struct {
     /* simulation (the sim driver) */
     svsdp_plant_params_t plant;          /* from the plant YAML */
     char sim_plant_path[RT_PATH_MAX];    /* which file, for messages */
-    double sim_x0_m, sim_pA0_Pa, sim_pB0_Pa, sim_load_force_N;
+    double sim_x0_m, sim_pA0_Pa, sim_pB0_Pa; /* the program's scenario's initial state */
+    double sim_load_force_N;
 
     /* controller */
     svsdp_design_model_t model;          /* from the plant YAML */
@@ -83,9 +70,9 @@ typedef struct {
     double command_rate_limit_hz;        /* commands per second and writer; stops are never limited */
     char dds_config_path[RT_PATH_MAX];   /* Cyclone XML; "" with scope loopback: the built-in one */
 
-    /* the built-in program */
-    rt_program_step_t program[RT_PROGRAM_MAX];
-    int program_length;
+    /* the built-in program: the sequence of a scenario file */
+    char program_path[RT_PATH_MAX];
+    svsdp_scenario_t program;
     int program_autostart;               /* with --io sim (or --autostart): run it from the first
                                             cycle; else its moves run on START_TRAJECTORY */
 } rt_config_t;

@@ -76,8 +76,16 @@ typedef struct {
     void (*close)(void *ctx);
 } rt_io_driver_t;
 
-extern const rt_io_driver_t rt_io_sim;
 extern const rt_io_driver_t rt_io_slcan;
 extern const rt_io_driver_t rt_io_socketcan;
+
+/* The sim driver (the plant simulator in-process) is in the shared object
+ * RT_IO_SIM_LIBRARY, found in ../lib beside the runtime's binary or at
+ * $SVSDP_IO_SIM, and loaded only for --io sim: the runtime itself links no
+ * simulator. NULL with a message in err when it cannot be loaded. */
+#define RT_IO_SIM_LIBRARY "svsdp-io-sim.so"
+const rt_io_driver_t *rt_io_sim_load(char *err, size_t n);
+/* Defined in the shared object. */
+extern const rt_io_driver_t rt_io_sim;
 
 #endif

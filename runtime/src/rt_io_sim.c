@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include "rt_io.h"
+#include "svsdp_plant.h"
 
 typedef struct {
     svsdp_plant_model_t model;

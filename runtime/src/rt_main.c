@@ -44,8 +44,15 @@ static void usage(FILE *f) {
                "               (with --io sim it does when program_autostart is true)\n");
 }
 
-static const rt_io_driver_t *driver_for(const char *spec, const char **device) {
-    static const rt_io_driver_t *const drivers[] = {&rt_io_sim, &rt_io_slcan, &rt_io_socketcan};
+/* The driver of --io SPEC (NULL with a message in err); *is_sim for sim. */
+static const rt_io_driver_t *driver_for(const char *spec, const char **device, int *is_sim, char *err,
+                                        size_t err_size) {
+    static const rt_io_driver_t *const drivers[] = {&rt_io_slcan, &rt_io_socketcan};
+    *is_sim = strcmp(spec, "sim") == 0 || strncmp(spec, "sim:", 4) == 0;
+    if (*is_sim) {
+        *device = spec[3] == ':' ? spec + 4 : "";
+        return rt_io_sim_load(err, err_size);
+    }
     for (size_t i = 0; i < sizeof drivers / sizeof drivers[0]; ++i) {
         const size_t n = strlen(drivers[i]->name);
         if (strncmp(spec, drivers[i]->name, n) == 0 && (spec[n] == '\0' || spec[n] == ':')) {
@@ -53,6 +60,7 @@ static const rt_io_driver_t *driver_for(const char *spec, const char **device) {
             return drivers[i];
         }
     }
+    snprintf(err, err_size, "--io: value '%.200s': expected sim, slcan:DEVICE or socketcan:IFACE", spec);
     return NULL;
 }
 
@@ -96,7 +104,19 @@ static void *cycle_thread(void *arg) {
     return NULL;
 }
 
-static void write_summary(const char *path, const rt_runtime_t *rt, const rt_status_t *st) {
+/* The design the run used, as the harness reports it (svsdp analyze). */
+static void write_design(FILE *f, const svsdp_design_report_t *d) {
+    fprintf(f, "  \"design\": {\"bulk_modulus_Pa\": %.17g, \"x_slowest_m\": %.17g, \"h_slowest\": %.17g, "
+               "\"omega_h_min_radps\": %.17g, \"kad_slowest_m3psPa\": %.17g, \"ql_max_m3ps\": %.17g, "
+               "\"position_kp_ps\": %.17g, \"position_ti_s\": %.17g, \"level_crossover_radps\": %.17g, "
+               "\"level_ti_s\": %.17g, \"drive_lag_s\": %.17g},\n",
+            d->bulk_modulus_Pa, d->x_slowest_m, d->h_slowest, d->omega_h_min_radps, d->kad_slowest_m3psPa,
+            d->ql_max_m3ps, d->position_kp_ps, d->position_ti_s, d->level_crossover_radps, d->level_ti_s,
+            d->drive_lag_s);
+}
+
+static void write_summary(const char *path, const rt_runtime_t *rt, const rt_status_t *st,
+                          const svsdp_design_report_t *design) {
     FILE *f = fopen(path, "w");
     if (f == NULL) {
         fprintf(stderr, "svsdp-runtime: cannot write summary %s: %s\n", path, strerror(errno));
@@ -112,6 +132,7 @@ static void write_summary(const char *path, const rt_runtime_t *rt, const rt_sta
             st->latency_p999_s, st->latency_max_s, st->exec_max_s);
     fprintf(f, "  \"exec_p999_s\": %.9g,\n", rt_histogram_quantile_s(&rt->exec, 0.999));
     fprintf(f, "  \"rt_active\": %s,\n  \"io\": \"%s\",\n", rt->rt_active ? "true" : "false", rt->driver->name);
+    write_design(f, design);
     fprintf(f, "  \"max_abs_tracking_error_m\": %.9g,\n  \"min_pA_Pa\": %.9g,\n  \"min_pB_Pa\": %.9g,\n",
             rt->max_abs_error_m, rt->min_pA_Pa, rt->min_pB_Pa);
     fprintf(f, "  \"final_state\": \"%s\",\n  \"state_at_stop\": \"%s\",\n", svsdp_state_name(rt->out.state),
@@ -191,9 +212,10 @@ int main(int argc, char **argv) {
     }
     const char *spec = io_spec ? io_spec : cfg.io;
     const char *device = "";
-    const rt_io_driver_t *driver = driver_for(spec, &device);
+    int is_sim;
+    const rt_io_driver_t *driver = driver_for(spec, &device, &is_sim, err, sizeof err);
     if (driver == NULL) {
-        fprintf(stderr, "svsdp-runtime: --io: value '%s': expected sim, slcan:DEVICE or socketcan:IFACE\n", spec);
+        fprintf(stderr, "svsdp-runtime: %s\n", err);
         return 2;
     }
 
@@ -203,8 +225,8 @@ int main(int argc, char **argv) {
     rt.driver = driver;
     rt.stop_signal = &g_stop;
     /* nothing moves on a real machine unless an operator asked for it */
-    rt.autostart = autostart_flag || (driver == &rt_io_sim && cfg.program_autostart);
-    if (autostart_flag && cfg.program_length == 0) {
+    rt.autostart = autostart_flag || (is_sim && cfg.program_autostart);
+    if (autostart_flag && cfg.program.length == 0) {
         fprintf(stderr, "svsdp-runtime: --autostart: %s has no program\n", cfg.source_path);
         return 2;
     }
@@ -311,7 +333,7 @@ int main(int argc, char **argv) {
            st.exec_max_s * 1e6, svsdp_state_name(rt.out.state), st.fault_reasons[0] ? ", faults " : "",
            st.fault_reasons);
     if (summary_path != NULL) {
-        write_summary(summary_path, &rt, &st);
+        write_summary(summary_path, &rt, &st, &report);
         printf("  summary: %s\n", summary_path);
     }
     return rt.out.state == SVSDP_STATE_FAULT ? 3 : 0;

@@ -214,7 +214,7 @@ static void operator_request(rt_runtime_t *rt, int shutting_down, rt_request_t *
         }
         rt_pending_supersede(&rt->pending, stops.count, &rt->commands);
         if (which != RT_STOP_HOLD) {
-            rt_program_init(&rt->program); /* an operator's stop ends the program */
+            svsdp_program_init(&rt->program); /* an operator's stop ends the program */
             drop_setpoint(rt, RT_REASON_SUPERSEDED_BY_STOP);
         }
         return;
@@ -237,7 +237,7 @@ static void operator_request(rt_runtime_t *rt, int shutting_down, rt_request_t *
         }
         if (action == RT_ACTION_START) {
             if (rt->out.state == SVSDP_STATE_READY) {
-                rt_program_start(&rt->program, rt_program_first_move(cfg));
+                svsdp_program_start(&rt->program, svsdp_program_first_move(&cfg->program));
                 rt_tally_accept(&rt->commands);
             } else {
                 rt_tally_reject(&rt->commands, SVSDP_REFUSAL_NOT_IN_THIS_STATE, what);
@@ -313,9 +313,9 @@ void rt_run(rt_runtime_t *rt) {
     int64_t stop_ns = -1;
     int quick_stop_sent = 0, disable_sent = 0;
     int64_t program_enable_until_ns = 0;
-    rt_program_init(&rt->program);
-    if (rt->autostart && cfg->program_length > 0) {
-        rt_program_start(&rt->program, 0);
+    svsdp_program_init(&rt->program);
+    if (rt->autostart && cfg->program.length > 0) {
+        svsdp_program_start(&rt->program, 0);
     }
     rt_pending_init(&rt->pending);
     rt->have_setpoint = 0;
@@ -366,7 +366,7 @@ void rt_run(rt_runtime_t *rt) {
         int from_program = 0;
         if (!stopping && req.request == SVSDP_REQUEST_NONE) {
             double target;
-            req.request = rt_program_next(&rt->program, cfg, t_s, rt->out.state, &target);
+            req.request = svsdp_program_next(&rt->program, &cfg->program, t_s, rt->out.state, &target);
             req.target_m = target;
             from_program = req.request != SVSDP_REQUEST_NONE;
         }
@@ -391,7 +391,7 @@ void rt_run(rt_runtime_t *rt) {
         if (from_program && req.request == SVSDP_REQUEST_ENABLE &&
             enable_waits(&program_enable_until_ns, rt->out.refusal == SVSDP_REFUSAL_INPUTS_NOT_READY, wake_ns,
                          cfg->enable_wait_s)) {
-            rt_program_again(&rt->program); /* the program's ENABLE waits for the inputs too */
+            svsdp_program_again(&rt->program); /* the program's ENABLE waits for the inputs too */
         }
         if (rt->out.faults != 0u && faults_before == 0u) {
             rt->fault_cycle = rt->cycles;
@@ -401,7 +401,7 @@ void rt_run(rt_runtime_t *rt) {
             rt->fault_ns = 0;
         }
         if (rt->out.state == SVSDP_STATE_FAULT) {
-            rt_program_init(&rt->program); /* a fault ends the program */
+            svsdp_program_init(&rt->program); /* a fault ends the program */
         }
 
         /* write */

@@ -14,7 +14,7 @@
 #include "rt_config.h"
 #include "rt_dds.h"
 #include "rt_io.h"
-#include "rt_program.h"
+#include "svsdp_hosted/program.h"
 #include "rt_stats.h"
 #include "svsdp/controller.h"
 
@@ -48,7 +48,7 @@ typedef struct {
     svsdp_controller_state_t ctrl;
     svsdp_controller_outputs_t out;
     rt_inputs_t in;
-    rt_program_t program;
+    svsdp_program_t program;
     rt_histogram_t latency, exec;
 
     int rt_active;                      /* SCHED_FIFO + mlockall + affinity as asked */

@@ -31,98 +31,7 @@ enum {
     SVSDP_PLANT_E_DIVERGED = -6   /* the step produced a non-finite state */
 };
 
-#define SVSDP_PLANT_VALVE_TABLE_POINTS 11
-
-/* Raw parameters. Every field is a double so that the parameter table below
- * can address them by offset. Names match configs/plant.yaml. */
-typedef struct {
-    /* cylinder */
-    double piston_diameter_m;
-    double rod_diameter_m;
-    double stroke_m;
-    double dead_volume_a_m3;          /* VA at x = 0 */
-    double dead_volume_b_m3;          /* VB at x = stroke */
-    double cylinder_leakage_m3psPa;   /* A -> B */
-    double end_stop_stiffness_Npm;
-    double end_stop_damping_Nspm;
-    /* mechanics */
-    double moving_mass_kg;
-    double coulomb_friction_N;
-    double stribeck_friction_N;       /* peak static friction, >= Coulomb */
-    double stribeck_velocity_mps;
-    double viscous_friction_Nspm;
-    double friction_tanh_gain_spm;
-    /* fluid */
-    double bulk_modulus_oil_Pa;
-    double air_fraction;              /* volume fraction at p_atm, 1 */
-    double polytropic_index;          /* 1 */
-    double atmospheric_pressure_Pa;   /* absolute */
-    double tank_pressure_Pa;          /* gauge */
-    double min_absolute_pressure_Pa;  /* vapour floor, absolute */
-    /* pumps */
-    double p1_displacement_m3prad;
-    double p2_displacement_m3prad;
-    double p3_displacement_m3prad;
-    double p1_leakage_m3psPa;
-    double p2_leakage_m3psPa;
-    double p3_leakage_m3psPa;
-    double manifold_volume_p2_m3;
-    /* check valves (CVAP21, CVT2, ACVA, ACVB) */
-    double check_cracking_pressure_Pa;
-    double check_full_open_pressure_Pa;
-    double check_flow_coefficient;    /* m^3/(s Pa^0.5) */
-    /* relief valves */
-    double relief_setting_Pa;         /* above tank */
-    double relief_flow_gain_m3psPa;
-    /* proportional valves AV, BV */
-    double valve_flow_coefficient;    /* m^3/(s Pa^0.5), fully open */
-    double valve_opening_at_command[SVSDP_PLANT_VALVE_TABLE_POINTS]; /* 1 */
-    double valve_natural_frequency_radps;
-    double valve_damping;             /* 1 */
-    double valve_laminar_pressure_Pa;
-    /* drive */
-    double drive_speed_limit_radps;
-    double drive_acceleration_limit_radps2;
-    double drive_natural_frequency_radps;
-    double drive_damping;             /* 1 */
-    double drive_inertia_kgm2;
-    double drive_torque_limit_Nm;
-    double drive_winding_resistance_ohm;
-    double drive_torque_constant_NmpA;
-    /* load-hold valves between the manifold and each chamber (docs
-     * "Load hold"); used when load_hold_concept is not NONE */
-    double hold_valve_flow_coefficient;   /* m^3/(s Pa^0.5), fully open */
-    double hold_valve_time_constant_s;    /* PVLH spool lag (first order) */
-    double hold_valve_seat_overlap;       /* PVLH spool travel before the seat lifts, 1 */
-    double hold_pilot_ratio;              /* POCV pilot area ratio, 1 */
-    double hold_pilot_time_constant_s;    /* POCV pilot piston lag */
-    /* integration */
-    double integration_step_s;        /* the step the harness uses */
-    /* not in the parameter table (not a quantity): which load-hold valves
-     * are fitted, SVSDP_PLANT_HOLD_*; YAML load_hold.concept none|pocv|pvlh */
-    int load_hold_concept;
-} svsdp_plant_params_t;
-
-enum {
-    SVSDP_PLANT_HOLD_NONE = 0,  /* chambers connected straight to the manifold */
-    SVSDP_PLANT_HOLD_POCV = 1,  /* pilot-operated check valves, piloted cross-wise */
-    SVSDP_PLANT_HOLD_PVLH = 2   /* proportional load-hold valves, commanded */
-};
-
-/* One row of the parameter table: the YAML key, its unit, its valid range
- * (inclusive) and where it sits in svsdp_plant_params_t. */
-typedef struct {
-    const char *name;     /* dotted YAML key, e.g. "cylinder.piston_diameter" */
-    const char *unit;     /* SI unit as written in the YAML, e.g. "m^3/rad" */
-    double min, max;      /* inclusive range checked by svsdp_plant_create */
-    size_t offset;        /* byte offset of the first double in the params */
-    size_t count;         /* number of doubles (1, or the table length) */
-} svsdp_plant_param_info_t;
-
-/* Number of rows in the parameter table. Cost O(1). */
-size_t svsdp_plant_param_count(void);
-/* Row i (0 <= i < count), or NULL. Cost O(1). */
-const svsdp_plant_param_info_t *svsdp_plant_param_info(size_t i);
+#include "svsdp_hosted/plant_params.h"
 
 /* Constant model: the validated parameters plus derived constants. */
 typedef struct {
@@ -237,8 +146,6 @@ int svsdp_plant_step(const svsdp_plant_model_t *model,
                      svsdp_plant_state_t *state,
                      const svsdp_plant_inputs_t *inputs, double dt_s);
 
-#define SVSDP_PLANT_MAX_STEP_S 4.0e-4
-
 /* Run n_steps steps of dt_s, step k with inputs[k]; after every
  * log_every-th step the outputs are copied to log[k / log_every] (log may be
  * NULL; it must hold n_steps / log_every entries). state->out is computed
@@ -248,6 +155,14 @@ int svsdp_plant_step(const svsdp_plant_model_t *model,
 int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
                         const svsdp_plant_inputs_t *inputs, long n_steps, double dt_s,
                         svsdp_plant_outputs_t *log, long log_every, long *done_steps);
+
+/* n_steps steps of dt_s with inputs held constant (one control period):
+ * state->out is computed after the last step only, as svsdp_plant_rollout
+ * does, which makes it cheaper than n_steps calls of svsdp_plant_step with
+ * the same state. Stops at the first error and returns it (the state is
+ * then the last good one). */
+int svsdp_plant_advance(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                        const svsdp_plant_inputs_t *inputs, long n_steps, double dt_s);
 
 /* Linear model of docs/plant-model.md "Linearisation".
  * States [x, v, pA, pB, w, a, QAV, QAV', QBV, QBV'], inputs [w_ref, QAV_ref,

@@ -53,7 +53,7 @@ typedef struct {
 
 /* Parameter table (same row type as the plant's): names match vcd.yaml. */
 size_t svsdp_vcd_param_count(void);
-const svsdp_plant_param_info_t *svsdp_vcd_param_info(size_t i);
+const svsdp_config_key_t *svsdp_vcd_param_info(size_t i);
 
 /* Constant model: validated parameters plus a copy of the cylinder model,
  * so the VCD model does not depend on the plant model's lifetime. */

@@ -441,3 +441,13 @@ extern "C" int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant
     if (done_steps) *done_steps = k;
     return rc;
 }
+
+extern "C" int svsdp_plant_advance(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
+                                   const svsdp_plant_inputs_t *inputs, long n_steps, double dt_s) {
+    if (!model || !state || !inputs) return SVSDP_PLANT_E_NULL;
+    for (long k = 0; k < n_steps; ++k) {
+        const int rc = step_core(model, state, inputs, dt_s, k + 1 == n_steps);
+        if (rc != SVSDP_PLANT_OK) return rc;
+    }
+    return SVSDP_PLANT_OK;
+}

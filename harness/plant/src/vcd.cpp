@@ -26,10 +26,11 @@
 
 namespace {
 
-#define ROW(name, unit, lo, hi, field) {name, unit, lo, hi, offsetof(svsdp_vcd_params_t, field), 1}
+#define ROW(name, unit, lo, hi, field) \
+    {name, unit, lo, hi, 0, SVSDP_STORE_DOUBLE, offsetof(svsdp_vcd_params_t, field), 1, nullptr, 0}
 
 // Plausibility bounds for a drive of this class; they catch unit slips.
-const svsdp_plant_param_info_t kTable[] = {
+const svsdp_config_key_t kTable[] = {
     ROW("supply.pressure", "Pa", 1e6, 4e7, supply_pressure_Pa),
     ROW("valve.flow_coefficient", "m^3/(s*Pa^0.5)", 1e-10, 1e-4, valve_flow_coefficient),
     ROW("valve.laminar_pressure", "Pa", 1.0, 1e6, valve_laminar_pressure_Pa),
@@ -135,7 +136,7 @@ double vapour_floor_gauge(const svsdp_plant_params_t &c) {
 
 extern "C" size_t svsdp_vcd_param_count(void) { return kCount; }
 
-extern "C" const svsdp_plant_param_info_t *svsdp_vcd_param_info(size_t i) {
+extern "C" const svsdp_config_key_t *svsdp_vcd_param_info(size_t i) {
     return i < kCount ? &kTable[i] : nullptr;
 }
 
@@ -146,7 +147,7 @@ extern "C" int svsdp_vcd_create(svsdp_vcd_model_t *model, const svsdp_plant_mode
     for (const auto &row : kTable) {
         const double v = *reinterpret_cast<const double *>(reinterpret_cast<const char *>(params) + row.offset);
         if (!std::isfinite(v) || v < row.min || v > row.max)
-            return svsdp::param_error(err, err_size, "vcd parameter '%s' = %g is outside [%g, %g] %s", row.name, v,
+            return svsdp::param_error(err, err_size, "vcd parameter '%s' = %g is outside [%g, %g] %s", row.key, v,
                         row.min, row.max, row.unit);
     }
     // A model not made by svsdp_plant_create (e.g. zeroed) has no areas.
