@@ -281,6 +281,7 @@ $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsd
 
 bench: all $(BUILD)/bench/controller_replay lib-arm $(BUILD)/tests/slcan_rig
 	$(PY) bench/bench_plant.py
+	$(PY) bench/bench_closed_loop.py
 	$(PY) bench/bench_controller.py
 	$(PY) bench/bench_runtime.py
 	$(PY) bench/bench_faults.py

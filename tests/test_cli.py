@@ -92,12 +92,12 @@ def test_bad_config_exits_2_with_file_key_reason(tmp_path):
     text = (pathlib.Path(__file__).resolve().parents[1] / "configs" / "plant.yaml").read_text()
     bad.write_text(text.replace("moving_mass: {value: 658.0, unit: kg", "moving_mass: {value: 658.0, unit: g"))
     proc = run("--plant", str(bad), "simulate", "fig3-open-loop", expect=2)
-    assert str(bad) in proc.stderr and "mechanics.moving_mass" in proc.stderr and "expected 'kg'" in proc.stderr
+    assert str(bad) in proc.stderr and "mechanics.moving_mass" in proc.stderr and "expected unit 'kg'" in proc.stderr
 
 
 def test_unknown_scenario_exits_2():
     proc = run("simulate", "no-such-scenario", expect=2)
-    assert "no-such-scenario" in proc.stderr and "file not found" in proc.stderr
+    assert "no-such-scenario" in proc.stderr and "cannot open" in proc.stderr
 
 
 CONTROLLER_FIELDS = {"t_s", "x_ref_m", "xdot_ref_mps", "pL_Pa", "pH_Pa", "pH_ref_Pa", "ql_m3ps", "qh_m3ps",

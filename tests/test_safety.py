@@ -299,7 +299,7 @@ def test_fault_reactions_that_leave_nothing_to_decelerate_with_must_be_stop0():
         with pytest.raises(config.ConfigError) as info:
             cm.load_config(CONTROLLER_YAML, {f"fault_reaction.{name}": 1})
         assert info.value.key == f"fault_reaction.{name}" and "STOP 0" in info.value.reason
-    with pytest.raises(config.ConfigError, match="stop category 0, 1 or 2"):
+    with pytest.raises(config.ConfigError, match=r"value 3: expected an integer in \[0, 2\]"):
         cm.load_config(CONTROLLER_YAML, {"fault_reaction.following_error": 3})
 
 

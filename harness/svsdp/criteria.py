@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .scenario import STATE_NAMES
+from .controller import STATES as STATE_NAMES
 
 ENABLED_STATES = ("READY", "TRACKING", "HOLD")
 MOTION_MARGINS = (45.0, 6.0)                 # phase margin [deg], gain margin [dB]

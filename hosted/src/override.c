@@ -21,7 +21,10 @@ int svsdp_override_check_keys(const svsdp_cfg_reader_t *rd, const svsdp_config_o
                               const char *const *words, size_t n_words) {
     for (size_t i = 0; overrides != NULL && i < n; ++i) {
         const char *key = overrides[i].key != NULL ? overrides[i].key : "";
-        int known = overrides[i].value != NULL;
+        int known = 0;
+        if (overrides[i].value == NULL) {
+            return svsdp_cfg_fail(rd, key, "--set without a value: expected KEY=VALUE");
+        }
         for (size_t r = 0; !known && r < rd->kind->n_rules; ++r) {
             known = rd->kind->rules[r].store != SVSDP_STORE_NONE && strcmp(rd->kind->rules[r].key, key) == 0;
         }
