@@ -203,8 +203,8 @@ static int load_runtime(const svsdp_cfg_reader_t *rd, rt_config_t *cfg, named_fi
 }
 
 /* Checks across files; messages name the file and key to change. */
-static int check_across(const svsdp_cfg_reader_t *rt, const rt_config_t *cfg, const svsdp_plant_params_t *nominal,
-                        const named_files_t *files, svsdp_config_error_t *err) {
+static int check_across(const rt_config_t *cfg, const svsdp_plant_params_t *nominal, const named_files_t *files,
+                        svsdp_config_error_t *err) {
     const svsdp_cfg_doc_kind_t none = {NULL, NULL, 0, 0};
     const svsdp_cfg_reader_t program = {&none, cfg->program_path, err};
     const svsdp_cfg_reader_t controller = {&none, files->controller_config, err};
@@ -213,7 +213,6 @@ static int check_across(const svsdp_cfg_reader_t *rt, const rt_config_t *cfg, co
     const double target_min = (double)cfg->targets.end_margin_m;
     const double target_max = (double)(cfg->model.stroke_m - cfg->targets.end_margin_m);
     const double pressures[2] = {cfg->sim_pA0_Pa, cfg->sim_pB0_Pa};
-    (void)rt;
     if (!(cfg->sim_x0_m >= 0.0 && cfg->sim_x0_m <= p->stroke_m)) {
         return svsdp_cfg_fail(&program, "initial.position", "value %s: expected [0, %.10g] m (cylinder.stroke of %s)",
                               svsdp_cfg_value_text(cfg->sim_x0_m, "m").s, p->stroke_m, files->sim_plant);
@@ -275,7 +274,7 @@ static int load_all(const char *path, rt_config_t *cfg, svsdp_config_error_t *er
     cfg->sim_pA0_Pa = cfg->program.pA0_Pa;
     cfg->sim_pB0_Pa = cfg->program.pB0_Pa;
     snprintf(cfg->sim_plant_path, sizeof cfg->sim_plant_path, "%s", files.sim_plant);
-    return check_across(&rt, cfg, &nominal, &files, err);
+    return check_across(cfg, &nominal, &files, err);
 }
 
 int rt_config_load(const char *path, rt_config_t *cfg, char *err, size_t err_size) {
