@@ -56,6 +56,10 @@
 #include "svsdp/types.h"
 #include "svsdp/valve.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_decoupler_params_t decoupler;
     svsdp_motion_params_t motion;
@@ -163,5 +167,9 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
  * with the part of it that compresses the oil, V_A/beta dpA/dt / Ap. */
 void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
                            const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_CONTROLLER_H */

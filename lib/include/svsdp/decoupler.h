@@ -17,6 +17,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_real area_a_m2;           /* piston area Ap */
     svsdp_real area_b_m2;           /* annulus area Ar < Ap */
@@ -82,5 +86,9 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *params, svsdp_scm_state_
  * direction assumed). */
 svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *params, svsdp_scm_state_t *scm,
                            const svsdp_w2_t *g, svsdp_real ql_m3ps);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_DECOUPLER_H */

@@ -21,6 +21,10 @@
 #include "svsdp/controller.h"
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The physical model the design uses (configs/plant.yaml, nominal). */
 typedef struct {
     svsdp_real piston_diameter_m, rod_diameter_m, stroke_m;
@@ -93,5 +97,9 @@ int svsdp_design(const svsdp_design_model_t *model, const svsdp_design_targets_t
 
 /* Entrained-air bulk modulus at gauge pressure p_Pa (the plant's model). */
 svsdp_real svsdp_design_bulk_modulus(const svsdp_design_model_t *model, svsdp_real p_Pa);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_DESIGN_H */

@@ -12,6 +12,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* ---- First order: y' = (u - y) / tau ------------------------------------
  * Exact zero-order-hold discretization: each call holds u for dt_s,
  *   y += (1 - exp(-dt_s / tau_s)) * (u - y),
@@ -98,5 +102,9 @@ void svsdp_lowpass2_step(const svsdp_lowpass2_params_t *params,
                          svsdp_lowpass2_state_t *state,
                          const svsdp_lowpass2_inputs_t *in,
                          svsdp_lowpass2_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_FILTER_H */

@@ -19,6 +19,10 @@
 #include "svsdp/pi.h"
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_real pset_Pa;            /* minimum chamber pressure, gauge, > 0 */
     svsdp_real bulk_modulus_Pa;    /* design beta for C_H */
@@ -53,5 +57,9 @@ svsdp_real svsdp_level_reference(const svsdp_level_params_t *params, const svsdp
 /* One cycle. A NaN/inf input holds the last QH (clamped into the bounds). */
 void svsdp_level_step(const svsdp_level_params_t *params, svsdp_level_state_t *state, const svsdp_w2_t *g,
                       const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_LEVEL_H */

@@ -7,6 +7,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Saturation: clamp u into [lo, hi] (lo <= hi; both may change every call).
  * *flags gets SVSDP_FLAG_SATURATED when clamping happened. A NaN/inf u or
  * bound returns `fallback` (the caller's safe value) and
@@ -45,5 +49,9 @@ void svsdp_rate_limiter_step(const svsdp_rate_limiter_params_t *params,
                              svsdp_rate_limiter_state_t *state,
                              const svsdp_rate_limiter_inputs_t *in,
                              svsdp_rate_limiter_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_LIMIT_H */

@@ -30,6 +30,10 @@
 #include "svsdp/pi.h"
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_real bulk_modulus_Pa;      /* design beta for C_L and Kad */
     svsdp_real moving_mass_kg;       /* estimate for the feed-forward and Kad */
@@ -83,5 +87,9 @@ void svsdp_motion_schedule(const svsdp_motion_params_t *params, const svsdp_deco
 void svsdp_motion_step(const svsdp_motion_params_t *params, const svsdp_decoupler_params_t *dec,
                        svsdp_motion_state_t *state, const svsdp_w2_t *g,
                        const svsdp_motion_inputs_t *in, svsdp_motion_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_MOTION_H */

@@ -26,6 +26,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_real kp;        /* >= 0, output units per error unit */
     svsdp_real ti_s;      /* > 0, integral (reset) time */
@@ -79,5 +83,9 @@ int svsdp_pi_set_integral(svsdp_pi_state_t *state, svsdp_real value);
  * SVSDP_FLAG_INPUT_INVALID is set. */
 void svsdp_pi_step(const svsdp_pi_params_t *params, svsdp_pi_state_t *state,
                    const svsdp_pi_inputs_t *in, svsdp_pi_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_PI_H */

@@ -42,6 +42,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     SVSDP_STATE_DISABLED = 0,
     SVSDP_STATE_PRESSURIZING = 1,
@@ -224,5 +228,9 @@ const char *svsdp_state_name(int state);
 const char *svsdp_request_name(int request);
 const char *svsdp_refusal_name(int refusal);
 const char *svsdp_fault_name(int bit);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_SUPERVISOR_H */

@@ -43,6 +43,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SVSDP_TRAJECTORY_SEGMENTS 7
 
 typedef struct {
@@ -122,5 +126,9 @@ void svsdp_trajectory_step(const svsdp_trajectory_params_t *params,
 /* Planned total time of the current plan (the move, or the stop after
  * svsdp_trajectory_stop), counted from its start; 0 for a NULL state. */
 svsdp_real svsdp_trajectory_duration_s(const svsdp_trajectory_state_t *state);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_TRAJECTORY_H */

@@ -20,6 +20,10 @@
 
 #include <math.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #ifdef SVSDP_REAL_FLOAT
 typedef float svsdp_real;
 #define svsdp_sqrt sqrtf
@@ -64,5 +68,9 @@ enum {
 
 /* Nonzero when v is finite (not NaN, not inf); type-generic C99 isfinite. */
 #define svsdp_finite(v) isfinite(v)
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_TYPES_H */

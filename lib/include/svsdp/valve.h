@@ -13,6 +13,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SVSDP_VALVE_TABLE_POINTS 11
 
 typedef struct {
@@ -35,5 +39,9 @@ svsdp_real svsdp_valve_command(const svsdp_valve_params_t *params, svsdp_real q_
 /* The forward characteristic: flow at command u (clamped to [0, 1]) and
  * upstream pressure p_Pa (drop taken at least dp_min_Pa). */
 svsdp_real svsdp_valve_flow(const svsdp_valve_params_t *params, svsdp_real u, svsdp_real p_Pa);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_VALVE_H */
