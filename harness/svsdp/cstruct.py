@@ -2,7 +2,7 @@
 import numpy as np
 
 _KINDS = {"double": np.float64, "float": np.float32, "int": np.int32, "unsigned int": np.uint32,
-          "long": np.int64}
+          "long": np.int64, "int32_t": np.int32}
 
 
 def dtype_of(ffi, ctype: str) -> np.dtype:

@@ -253,7 +253,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         sup.following_error_m = SVSDP_R(0.0);
     }
     unsigned present = svsdp_supervisor_check(&p->supervisor, &s->supervisor, &sup);
-    out->refusal = (int)handle_request(p, s, in, present);
+    out->refusal = (int32_t)handle_request(p, s, in, present);
     plan_stop(p, s);
 
     const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
@@ -390,6 +390,6 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     s->last_x_ref_m = out->x_ref_m;
     s->last_wm_ref_radps = out->wm_ref_radps;
     s->last_q_av_ref_m3ps = out->q_av_ref_m3ps;
-    out->state = (int)s->supervisor.state;
+    out->state = s->supervisor.state;
     out->faults = s->supervisor.faults;
 }

@@ -81,7 +81,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
     return SVSDP_OK;
 }
 
-static int enabled(svsdp_state_t st) {
+static int enabled(int32_t st) {
     return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
            st == SVSDP_STATE_HOLD || st == SVSDP_STATE_STOPPING;
 }
@@ -237,7 +237,7 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
     return f;
 }
 
-static void enter(svsdp_supervisor_state_t *s, svsdp_state_t next) {
+static void enter(svsdp_supervisor_state_t *s, int32_t next) {
     if (s->state != next) {
         s->state = next;
         s->time_in_state_s = SVSDP_R(0.0);
@@ -248,19 +248,19 @@ static void enter(svsdp_supervisor_state_t *s, svsdp_state_t next) {
  * stronger category and becomes a fault stop when a fault asks. */
 static void begin_stop(svsdp_supervisor_state_t *s, svsdp_stop_category_t cat, int for_fault) {
     if (s->state == SVSDP_STATE_STOPPING) {
-        if ((int)cat < s->stop_category) {
-            s->stop_category = (int)cat;
+        if ((int32_t)cat < s->stop_category) {
+            s->stop_category = (int32_t)cat;
         }
         s->stop_for_fault |= for_fault;
         return;
     }
     enter(s, SVSDP_STATE_STOPPING);
-    s->stop_category = (int)cat;
+    s->stop_category = (int32_t)cat;
     s->stop_for_fault = for_fault;
 }
 
-static svsdp_refusal_t stop_request(svsdp_supervisor_state_t *s, svsdp_request_t request) {
-    const svsdp_state_t st = s->state;
+static svsdp_refusal_t stop_request(svsdp_supervisor_state_t *s, int32_t request) {
+    const int32_t st = s->state;
     switch (request) {
     case SVSDP_REQUEST_DISABLE:
         if (st == SVSDP_STATE_FAULT) {
@@ -288,9 +288,9 @@ static svsdp_refusal_t stop_request(svsdp_supervisor_state_t *s, svsdp_request_t
 }
 
 svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
-                                         svsdp_request_t request, svsdp_real target_m, unsigned stale,
+                                         int32_t request, svsdp_real target_m, unsigned stale,
                                          unsigned present) {
-    const svsdp_state_t st = s->state;
+    const int32_t st = s->state;
     if (request == SVSDP_REQUEST_NONE) {
         return SVSDP_REFUSAL_NONE;
     }
@@ -429,7 +429,7 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
         /* a rate needs two fresh samples: none across a gap in the inputs */
         s->have_last = in->stale == 0u;
     }
-    return s->state;
+    return (svsdp_state_t)s->state;
 }
 
 const char *svsdp_state_name(int state) {

@@ -378,7 +378,7 @@ void rt_run(rt_runtime_t *rt) {
         cin.pB_Pa = rt->in.pB_Pa;
         cin.wm_radps = rt->in.wm_radps;
         cin.dt_s = cfg->period_s;
-        cin.request = (svsdp_request_t)req.request;
+        cin.request = (int32_t)req.request;
         cin.target_m = req.target_m;
         cin.stale = rt->in.stale;
         cin.held = rt->in.held;

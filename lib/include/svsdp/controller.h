@@ -72,7 +72,7 @@ typedef struct {
     svsdp_real safe_valve_b_cmd;
     svsdp_real pressurize_dither_m;      /* amplitude of the pressurizing motion, >= 0 */
     svsdp_real pressurize_period_s;      /* its period, > 0 */
-    int load_hold_concept;               /* svsdp_hold_concept_t */
+    int32_t load_hold_concept;           /* svsdp_hold_concept_t */
     svsdp_real hold_valve_settle_s;      /* time the PVLH valves need to close or open, > 0 */
     svsdp_real speed_limit_radps;        /* |wm_ref| limit, > 0 */
     svsdp_real pressure_limit_Pa;        /* chamber pressure the motion yields at (gauge, below the relief), > 0 */
@@ -105,18 +105,18 @@ typedef struct {
     svsdp_real resume_target_m;          /* target of the move a HOLD interrupted */
     svsdp_real dither_phase_s;
     svsdp_real last_x_ref_m;             /* last cycle's reference, for the following error */
-    int hold_phase;                      /* svsdp_hold_phase_t */
+    int32_t hold_phase;                  /* svsdp_hold_phase_t */
     svsdp_real hold_timer_s;             /* time in CLOSING or OPENING */
     svsdp_real last_wm_ref_radps;        /* last cycle's commands, for the monitors */
     svsdp_real last_q_av_ref_m3ps;
     int pressure_limited;                /* last cycle: +1 QL bounded by pA, -1 by pB, 0 free */
-    int stop_planned;                    /* stop category the trajectory's stop was planned for, -1 none */
+    int32_t stop_planned;                /* svsdp_stop_category_t the trajectory's stop was planned for, -1 none */
 } svsdp_controller_state_t;
 
 typedef struct {
     svsdp_real x_m, pA_Pa, pB_Pa, wm_radps;  /* measurements, gauge pressures */
     svsdp_real dt_s;                         /* time since the last step, > 0 */
-    svsdp_request_t request;                 /* SVSDP_REQUEST_NONE most cycles */
+    int32_t request;                         /* svsdp_request_t: SVSDP_REQUEST_NONE most cycles */
     svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
     unsigned stale;                          /* SVSDP_STALE_*: measurements not (yet) fresh */
     unsigned held;                           /* SVSDP_STALE_* bits: not refreshed this cycle, within the timeout */
@@ -137,10 +137,10 @@ typedef struct {
     svsdp_real q_av_ref_m3ps, q_bv_ref_m3ps;
     svsdp_real kad_m3psPa, h;
     svsdp_real pL_load_Pa;                   /* static load pressure estimate (motion) */
-    int hold_phase;                          /* svsdp_hold_phase_t */
-    int state;                               /* svsdp_state_t */
+    int32_t hold_phase;                      /* svsdp_hold_phase_t */
+    int32_t state;                           /* svsdp_state_t */
     unsigned faults;                         /* latched SVSDP_FAULT_* */
-    int refusal;                             /* svsdp_refusal_t of this cycle's request */
+    int32_t refusal;                         /* svsdp_refusal_t of this cycle's request */
     unsigned flags;                          /* SVSDP_FLAG_* of the blocks, ORed */
 } svsdp_controller_outputs_t;
 

@@ -39,7 +39,7 @@ typedef struct {
     svsdp_real valve_opening_at_command[SVSDP_VALVE_TABLE_POINTS];
     svsdp_real valve_natural_frequency_radps, valve_damping;
     svsdp_real drive_natural_frequency_radps, drive_damping, drive_speed_limit_radps;
-    int load_hold_concept;                  /* svsdp_hold_concept_t: the valves fitted */
+    int32_t load_hold_concept;              /* svsdp_hold_concept_t: the valves fitted */
     svsdp_real hold_valve_time_constant_s;  /* PVLH opening lag, > 0 */
 } svsdp_design_model_t;
 

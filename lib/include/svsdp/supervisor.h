@@ -159,13 +159,13 @@ typedef struct {
 } svsdp_supervisor_params_t;
 
 typedef struct {
-    svsdp_state_t state;
+    int32_t state;               /* svsdp_state_t */
     unsigned faults;             /* latched SVSDP_FAULT_* bits */
     svsdp_real time_in_state_s;
     svsdp_real last_x_m, last_pA_Pa, last_pB_Pa;  /* the last refreshed samples */
     svsdp_real last_x_age_s, last_p_age_s;       /* time since them */
     int have_last;               /* the rate checks need one earlier sample */
-    int stop_category;           /* STOPPING: of the stop; FAULT: of the reaction (svsdp_stop_category_t) */
+    int32_t stop_category;       /* svsdp_stop_category_t: STOPPING: of the stop; FAULT: of the reaction */
     int stop_for_fault;          /* STOPPING: 1 when a fault reaction, 0 when a request */
     int fault_holding;           /* FAULT with the drive enabled, holding (a STOP 2 reaction) */
     /* monitors */
@@ -203,12 +203,15 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *params, svsdp_supervi
 unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *params, const svsdp_supervisor_state_t *state,
                                 const svsdp_supervisor_inputs_t *in);
 
-/* Apply a request (target only for MOVE) against the current state, the
- * inputs' stale bits and `present` (the conditions svsdp_supervisor_check
- * reported this cycle). Returns the refusal code; on SVSDP_REFUSAL_NONE the
- * state may have changed. */
+/* Apply a request (an svsdp_request_t value; target only for MOVE) against
+ * the current state, the inputs' stale bits and `present` (the conditions
+ * svsdp_supervisor_check reported this cycle). Returns the refusal code
+ * (UNKNOWN_REQUEST for a value that is no request); on SVSDP_REFUSAL_NONE
+ * the state may have changed. The request is an int32_t like the struct
+ * fields (svsdp/types.h): an enum parameter would truncate an unknown code
+ * where enums are short (1 byte with arm-none-eabi-gcc). */
 svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *params, svsdp_supervisor_state_t *state,
-                                         svsdp_request_t request, svsdp_real target_m, unsigned stale,
+                                         int32_t request, svsdp_real target_m, unsigned stale,
                                          unsigned present);
 
 /* Monitoring memory, fault reactions and automatic transitions for one

@@ -14,11 +14,25 @@
  *
  * svsdp_real is float when SVSDP_REAL_FLOAT is defined at compile time, else
  * double (IEC 61131-3 REAL and LREAL). Both builds pass the tests.
+ *
+ * Public structs have one layout on every target (for a given svsdp_real):
+ *   - a field that holds the values of an enum is an int32_t, never the enum
+ *     type, and its comment names the enum (`int32_t state;` commented
+ *     `svsdp_state_t`). The size of an enum type is the compiler's choice:
+ *     arm-none-eabi-gcc makes these enums 1 byte (-fshort-enums is the AAPCS
+ *     default for bare metal), x86 compilers 4 bytes. int32_t holds every
+ *     enum constant (they are ints) and is 4 bytes everywhere; the enums stay
+ *     as the named constants;
+ *   - the other integer fields are int or unsigned, 32 bits on every target
+ *     the library supports (the layout check verifies it);
+ *   - no pointers (4 bytes on the Cortex-M4F, 8 on x86-64), no bit-fields,
+ *     no #if inside a struct.
  */
 #ifndef SVSDP_TYPES_H
 #define SVSDP_TYPES_H
 
 #include <math.h>
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {
