@@ -46,11 +46,13 @@ RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
 RUNTIME_CFLAGS := -std=c11 -O2 -g -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
 	-Iruntime/src -Ilib/include -Iharness/plant/include -I$(GEN)
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm runtime runtime-test test run bench clean fuzz fuzz-smoke
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi runtime runtime-test test run bench clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
 LIB_EXT_STAMPS := $(foreach r,$(REALS),$(BUILD)/.lib-cffi-$(r))
+# The field tables of the public structs, from the headers, for the C tests.
+LIB_FIELDS := $(BUILD)/gen-lib/svsdp_fields.h
 
 all: deps $(PLANT_EXT_STAMP) lib $(LIB_EXT_STAMPS) $(RUNTIME_BIN)
 
@@ -109,9 +111,10 @@ $(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $$(dir $$@)
 	$(CC) $(LIB_WARN) -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
-$(BUILD)/lib-tests/$(1)/%: lib/tests/%.c $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) $(LIB_HDR) lib/tests/check.h
+$(BUILD)/lib-tests/$(1)/%: lib/tests/%.c $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) $(LIB_HDR) lib/tests/check.h \
+		$(LIB_FIELDS)
 	@mkdir -p $$(dir $$@)
-	$(CC) $(LIB_WARN) -Wno-conversion -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -Ilib/tests \
+	$(CC) $(LIB_WARN) -Wno-conversion -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -Ilib/tests -I$(dir $(LIB_FIELDS)) \
 	  $$< $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) -lcmocka -lm -o $$@
 endef
 $(foreach r,$(REALS),$(eval $(call LIB_RULES,$(r))))
@@ -119,6 +122,18 @@ $(foreach r,$(REALS),$(eval $(call LIB_RULES,$(r))))
 # Library unit tests (cmocka), double and float, under ASan + UBSan.
 lib-test: deps-apt $(LIB_TEST_BINS)
 	@set -e; for t in $(LIB_TEST_BINS); do echo "== $$t"; $$t; done
+
+$(LIB_FIELDS): $(LIB_HDR) bindings/abi.py bindings/build_lib.py bindings/cdef.py $(VENV)/.stamp
+	$(PY) bindings/abi.py fields $@
+
+# The library's ABI (bindings/abi.py): every public struct has the same
+# layout (sizeof, alignment, offset and size of each field) in the
+# Cortex-M4F build (ARM_FLAGS, float) as in the x86-64 build of the float
+# configuration; every exported function links from C++ (extern "C").
+lib-abi: deps $(BUILD)/lib/libsvsdp_double.a
+	$(PY) bindings/abi.py layout --out $(BUILD)/abi --host-cc "$(CC)" --host-flags="-DSVSDP_REAL_FLOAT" \
+	  --arm-cc "$(ARM_CC)" --arm-flags="$(ARM_FLAGS)"
+	$(PY) bindings/abi.py cxx --out $(BUILD)/abi --cxx "$(CXX)" --archive $(BUILD)/lib/libsvsdp_double.a
 
 # Cortex-M4F build of the library (float, -Os) and its size.
 lib-arm: deps-apt
@@ -238,7 +253,7 @@ fuzz: all $(FUZZ_BINS) $(BUILD)/fuzz/.corpus
 fuzz-smoke: $(FUZZ_BINS) $(BUILD)/fuzz/.corpus $(BUILD)/gen/svsdp_dbc.h
 	@set -e; for t in $(FUZZ_TARGETS); do runtime/fuzz/run $(BUILD) $$t $(FUZZ_SMOKE_SECONDS); done
 
-test: all lib-test runtime-test $(RUNTIME_TEST_TOOLS) fuzz-smoke
+test: all lib-test lib-abi runtime-test $(RUNTIME_TEST_TOOLS) fuzz-smoke
 	$(VENV)/bin/pytest
 
 # The main job: the cyclic runtime in real time with the simulated plant on

@@ -18,9 +18,9 @@ _INCLUDE_RE = re.compile(r'^#include\s+"svsdp/(\w+\.h)"', re.M)
 _REAL_TYPEDEF = re.compile(r"^typedef (float|double) svsdp_real;\s*$", re.M)
 
 
-def headers_in_include_order() -> list[pathlib.Path]:
-    """All public headers, each after the headers it includes."""
-    folder = INCLUDE / "svsdp"
+def headers_in_include_order(include: pathlib.Path = INCLUDE) -> list[pathlib.Path]:
+    """All public headers (of include/svsdp), each after the headers it includes."""
+    folder = pathlib.Path(include) / "svsdp"
     deps = {h.name: set(_INCLUDE_RE.findall(h.read_text())) for h in folder.glob("*.h")}
     ordered, done = [], set()
 
@@ -39,9 +39,9 @@ def headers_in_include_order() -> list[pathlib.Path]:
     return ordered
 
 
-def cdef_for(real: str) -> str:
+def cdef_for(real: str, include: pathlib.Path = INCLUDE) -> str:
     parts = [f"typedef {real} svsdp_real;"]
-    for header in headers_in_include_order():
+    for header in headers_in_include_order(include):
         parts.append(_REAL_TYPEDEF.sub("", header_to_cdef(header.read_text())))
     return "\n".join(parts)
 

@@ -27,6 +27,9 @@
  *     the library supports (the layout check verifies it);
  *   - no pointers (4 bytes on the Cortex-M4F, 8 on x86-64), no bit-fields,
  *     no #if inside a struct.
+ * `make lib-abi` (bindings/abi.py) checks it: sizeof, alignment and the
+ * offset and size of every field of every public struct, read from the
+ * headers, are compared between the Cortex-M4F and the x86-64 build.
  */
 #ifndef SVSDP_TYPES_H
 #define SVSDP_TYPES_H
