@@ -26,7 +26,8 @@ int svsdp_decoupler_check(const svsdp_decoupler_params_t *p) {
 
 void svsdp_decoupler_w2(const svsdp_decoupler_params_t *p, svsdp_real x_m, svsdp_real pA_Pa,
                         svsdp_real pB_Pa, svsdp_w2_t *out) {
-    const svsdp_real x = svsdp_fmin(svsdp_fmax(x_m, SVSDP_R(0.0)), p->stroke_m);
+    /* clamped into the stroke; a NaN stays NaN (fmax would turn it into 0) */
+    const svsdp_real x = isnan(x_m) ? x_m : svsdp_fmin(svsdp_fmax(x_m, SVSDP_R(0.0)), p->stroke_m);
     out->x_m = x;
     out->alpha = p->area_b_m2 / p->area_a_m2;
     out->volume_a_m3 = p->dead_volume_a_m3 + x * p->area_a_m2;
@@ -34,6 +35,11 @@ void svsdp_decoupler_w2(const svsdp_decoupler_params_t *p, svsdp_real x_m, svsdp
     out->h = out->volume_b_m3 / (out->alpha * out->volume_a_m3);
     out->pL_Pa = pA_Pa - out->alpha * pB_Pa;
     out->pH_Pa = pA_Pa + out->h * pB_Pa;
+}
+
+int svsdp_w2_finite(const svsdp_w2_t *g) {
+    return svsdp_finite(g->x_m) && svsdp_finite(g->volume_a_m3) && svsdp_finite(g->volume_b_m3) &&
+           svsdp_finite(g->alpha) && svsdp_finite(g->h) && svsdp_finite(g->pL_Pa) && svsdp_finite(g->pH_Pa);
 }
 
 void svsdp_scm_init(svsdp_scm_state_t *state) { state->direction = 1; }
@@ -64,6 +70,9 @@ static int choose_direction(const svsdp_decoupler_params_t *p, svsdp_scm_state_t
 
 svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm,
                            const svsdp_w2_t *g, svsdp_real ql_m3ps) {
+    if (!svsdp_w2_finite(g) || !svsdp_finite(ql_m3ps)) {
+        return SVSDP_R(0.0);
+    }
     svsdp_real lambda, delta;
     coefficients(p, g, choose_direction(p, scm, g, ql_m3ps), &lambda, &delta);
     const svsdp_real wm = (g->alpha + g->h) / (g->h * lambda) * ql_m3ps;
@@ -73,6 +82,14 @@ svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *p, svsdp_scm_state_t 
 
 void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm,
                         const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real qh_m3ps, svsdp_w1_t *out) {
+    if (!svsdp_w2_finite(g) || !svsdp_finite(ql_m3ps) || !svsdp_finite(qh_m3ps)) {
+        /* no flags to raise: NaN outputs, which the callers check (svsdp/decoupler.h) */
+        const svsdp_real nan = (svsdp_real)NAN;
+        out->wm_radps = out->q_av_m3ps = out->q_bv_m3ps = nan;
+        out->lambda_m3prad = out->delta_m3prad = out->qh_max_m3ps = nan;
+        out->direction = scm->direction;
+        return;
+    }
     const int direction = choose_direction(p, scm, g, ql_m3ps);
     svsdp_real lambda, delta;
     coefficients(p, g, direction, &lambda, &delta);

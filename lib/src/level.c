@@ -28,20 +28,32 @@ svsdp_real svsdp_level_reference(const svsdp_level_params_t *p, const svsdp_w2_t
     return svsdp_fmax(keep_a, keep_b);
 }
 
+/* The outputs of an invalid input (svsdp/level.h); the state is not touched. */
+static void level_invalid(const svsdp_level_state_t *state, const svsdp_level_inputs_t *in,
+                          svsdp_level_outputs_t *out) {
+    out->pH_ref_Pa = SVSDP_R(0.0);
+    out->error_Pa = SVSDP_R(0.0);
+    /* the last QH within this cycle's bounds; 0 when a bound is not finite */
+    out->qh_m3ps = svsdp_saturate(state->pi.out, in->qh_min_m3ps, in->qh_max_m3ps, SVSDP_R(0.0), NULL);
+    out->flags = SVSDP_FLAG_INPUT_INVALID;
+}
+
 void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
                       const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out) {
-    out->flags = 0u;
-    if (!svsdp_finite(g->pL_Pa) || !svsdp_finite(g->pH_Pa) || !svsdp_finite(in->qh_min_m3ps) ||
-        !svsdp_finite(in->qh_max_m3ps) || !svsdp_finite(in->dt_s) || !(in->dt_s > SVSDP_R(0.0))) {
-        out->flags |= SVSDP_FLAG_INPUT_INVALID;
-        out->qh_m3ps = svsdp_saturate(state->pi.out, in->qh_min_m3ps, in->qh_max_m3ps, SVSDP_R(0.0), NULL);
-        if (!svsdp_finite(out->qh_m3ps)) {
-            out->qh_m3ps = SVSDP_R(0.0);
-        }
+    if (!svsdp_w2_finite(g) || !svsdp_finite(in->qh_min_m3ps) || !svsdp_finite(in->qh_max_m3ps) ||
+        !svsdp_finite(in->dt_s) || !(in->dt_s > SVSDP_R(0.0))) {
+        level_invalid(state, in, out);
         return;
     }
-    out->pH_ref_Pa = svsdp_level_reference(p, g);
-    out->error_Pa = out->pH_ref_Pa - g->pH_Pa;
+    const svsdp_real pH_ref = svsdp_level_reference(p, g);
+    const svsdp_real error = pH_ref - g->pH_Pa;
+    if (!svsdp_finite(error)) {
+        level_invalid(state, in, out); /* overflow of huge finite inputs */
+        return;
+    }
+    out->flags = 0u;
+    out->pH_ref_Pa = pH_ref;
+    out->error_Pa = error;
 
     svsdp_lowpass2_inputs_t fin = {out->error_Pa, in->dt_s};
     svsdp_lowpass2_outputs_t fout;

@@ -39,15 +39,25 @@ void svsdp_motion_schedule(const svsdp_motion_params_t *p, const svsdp_decoupler
     *cap = c;
 }
 
+/* The outputs of an invalid input (svsdp/motion.h); the state is not touched. */
+static void motion_invalid(const svsdp_motion_state_t *state, svsdp_motion_outputs_t *out) {
+    out->ql_m3ps = state->ql_m3ps;
+    out->error_m = SVSDP_R(0.0);
+    out->kad_m3psPa = SVSDP_R(0.0);
+    out->capacitance_m3pPa = SVSDP_R(0.0);
+    out->pL_ff_Pa = SVSDP_R(0.0);
+    out->pL_load_Pa = state->pL_load_Pa;
+    out->correction_mps = state->pi.out;
+    out->flags = SVSDP_FLAG_INPUT_INVALID;
+}
+
 void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
                        svsdp_motion_state_t *state, const svsdp_w2_t *g, const svsdp_motion_inputs_t *in,
                        svsdp_motion_outputs_t *out) {
-    out->flags = 0u;
     if (!svsdp_finite(in->x_ref_m) || !svsdp_finite(in->v_ref_mps) || !svsdp_finite(in->a_ref_mps2) ||
         !svsdp_finite(in->j_ref_mps3) || !svsdp_finite(in->x_m) || !svsdp_finite(in->dt_s) ||
-        !svsdp_finite(g->pL_Pa) || !(in->dt_s > SVSDP_R(0.0))) {
-        out->flags |= SVSDP_FLAG_INPUT_INVALID;
-        out->ql_m3ps = state->ql_m3ps;
+        !(in->dt_s > SVSDP_R(0.0)) || !svsdp_w2_finite(g)) {
+        motion_invalid(state, out);
         return;
     }
     const svsdp_real ap = dec->area_a_m2;
@@ -71,7 +81,8 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     pin.track = 0;
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;
-    svsdp_pi_step(&p->position_pi, &state->pi, &pin, &pout);
+    svsdp_pi_state_t pi = state->pi; /* committed below, with the rest of the state */
+    svsdp_pi_step(&p->position_pi, &pi, &pin, &pout);
 
     /* static load: learnt at standstill, frozen while the reference moves
      * (a move's own pressure transients are what the damping is for). At
@@ -86,24 +97,31 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
             ? svsdp_fmin(svsdp_fmax((svsdp_fabs(pL_static) - band) / band, SVSDP_R(0.0)), SVSDP_R(1.0))
             : SVSDP_R(1.0);
     const svsdp_real beyond = weight * pL_static;
+    svsdp_real load = state->pL_load_Pa;
     if (!state->load_known) {
-        state->pL_load_Pa = beyond;
-        state->load_known = 1;
+        load = beyond;
     } else if (in->v_ref_mps == SVSDP_R(0.0) && in->a_ref_mps2 == SVSDP_R(0.0)) {
-        state->pL_load_Pa += in->dt_s / (p->load_time_constant_s + in->dt_s) * (beyond - state->pL_load_Pa);
+        load += in->dt_s / (p->load_time_constant_s + in->dt_s) * (beyond - load);
     }
 
     const svsdp_real v_ff = in->v_ref_mps + p->drive_lag_s * in->a_ref_mps2;
-    const svsdp_real ql =
-        ap * (v_ff + pout.out) - kad * (pL_static - state->pL_load_Pa) + cap * force_rate / ap;
+    const svsdp_real ql = ap * (v_ff + pout.out) - kad * (pL_static - load) + cap * force_rate / ap;
+    if (!svsdp_finite(ql) || !svsdp_finite(pin.error) || !svsdp_finite(kad) || !svsdp_finite(cap) ||
+        !svsdp_finite(pL_ff) || !svsdp_finite(load) || (pout.flags & SVSDP_FLAG_INPUT_INVALID) != 0u) {
+        motion_invalid(state, out); /* overflow of huge finite inputs */
+        return;
+    }
+    state->pi = pi;
+    state->pL_load_Pa = load;
+    state->load_known = 1;
 
-    out->flags |= pout.flags & SVSDP_FLAG_SATURATED;
+    out->flags = pout.flags & SVSDP_FLAG_SATURATED;
     out->ql_m3ps = svsdp_saturate(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
     out->error_m = pin.error;
     out->kad_m3psPa = kad;
     out->capacitance_m3pPa = cap;
     out->pL_ff_Pa = pL_ff;
-    out->pL_load_Pa = state->pL_load_Pa;
+    out->pL_load_Pa = load;
     out->correction_mps = pout.out;
     state->ql_m3ps = out->ql_m3ps;
 }

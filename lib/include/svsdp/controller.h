@@ -158,8 +158,16 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
                                 svsdp_real *qh_min_m3ps, svsdp_real *qh_max_m3ps);
 
 /* One control cycle. Never fails; see the outputs' state, faults, refusal.
- * Every output field is written every cycle. An enabled controller given a
- * non-finite or non-positive dt_s faults (CONTROL_INVALID). RESUME is
+ * Every output field is written every cycle, on every path. A NaN/inf
+ * measurement (SENSOR_INVALID) or a non-finite or non-positive dt_s (an
+ * enabled controller faults: CONTROL_INVALID) runs no control block: both
+ * react with STOP 0, so from that cycle the outputs are the safe ones
+ * (drive_enable 0, wm_ref_radps 0, the safe valve commands, the PVLH valves
+ * shut, every flow 0), with x_ref_m = the measured position (the hold
+ * position when that is not finite), v_ref_mps = a_ref_mps2 = pH_ref_Pa =
+ * kad_m3psPa = 0, pL_Pa, pH_Pa and h from W2 at the hold position with zero
+ * pressures, pL_load_Pa the motion's estimate. A NaN target_m is read only
+ * with a MOVE, which it makes refused (TARGET_INVALID). RESUME is
  * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running.
  * The monitors (svsdp/supervisor.h) get the drive's speed and status, the
  * last cycle's speed reference and the piston speed the pump flow implies,

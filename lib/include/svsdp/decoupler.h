@@ -64,9 +64,16 @@ typedef struct {
  * changes sign with the direction. SVSDP_OK, SVSDP_E_NULL or SVSDP_E_PARAM. */
 int svsdp_decoupler_check(const svsdp_decoupler_params_t *params);
 
-/* W2 at position x_m (clamped into [0, stroke]). */
+/* W2 at position x_m (clamped into [0, stroke]). Every field is written.
+ * W2 and W1 are plain maps without flags: a NaN input gives NaN in the
+ * fields computed from it (a NaN x_m: x_m, the volumes, h and pH_Pa; a NaN
+ * pressure: pL_Pa and pH_Pa), never a number that looks valid; +-inf x_m is
+ * clamped. */
 void svsdp_decoupler_w2(const svsdp_decoupler_params_t *params, svsdp_real x_m,
                         svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_w2_t *out);
+
+/* 1 when every field of g is finite (what the blocks taking a W2 check). */
+int svsdp_w2_finite(const svsdp_w2_t *g);
 
 /* Start the SCM in the positive direction. */
 void svsdp_scm_init(svsdp_scm_state_t *state);
@@ -75,7 +82,10 @@ void svsdp_scm_init(svsdp_scm_state_t *state);
  * sign of the speed W1 asks for (with the hysteresis band), then computes
  * the speed, the valve flows and the feasibility bound for QH = qh. Valve
  * flows come out negative only when qh exceeds qh_max (the caller clamps qh
- * first; see svsdp_w1_qh_max). */
+ * first; see svsdp_w1_qh_max). Every field is written: a non-finite ql, qh
+ * or field of g makes every real field NaN and leaves the direction (and the
+ * SCM) unchanged (the controller then faults: CONTROL_INVALID, zero speed,
+ * valves shut by the inversion). */
 void svsdp_decoupler_w1(const svsdp_decoupler_params_t *params, svsdp_scm_state_t *scm,
                         const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real qh_m3ps,
                         svsdp_w1_t *out);
@@ -83,7 +93,7 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *params, svsdp_scm_state_
 /* The feasibility bound QH <= (alpha + H) Delta wm of eq. 21 for load flow
  * ql, with the direction the SCM would choose (the SCM state is updated);
  * never below 0 (inside the SCM band wm may have the other sign than the
- * direction assumed). */
+ * direction assumed); 0 when an input is not finite. */
 svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *params, svsdp_scm_state_t *scm,
                            const svsdp_w2_t *g, svsdp_real ql_m3ps);
 

@@ -47,8 +47,9 @@ typedef struct {
 int svsdp_lowpass1_init(const svsdp_lowpass1_params_t *params,
                         svsdp_lowpass1_state_t *state, svsdp_real initial);
 
-/* One cycle. A non-finite u or dt_s, or dt_s <= 0, holds the last output
- * with SVSDP_FLAG_INPUT_INVALID and leaves the state unchanged. */
+/* One cycle; both output fields are written on every path. A non-finite u
+ * or dt_s, or dt_s <= 0 (or an overflow): y = the last output, flags =
+ * SVSDP_FLAG_INPUT_INVALID, the state unchanged. */
 void svsdp_lowpass1_step(const svsdp_lowpass1_params_t *params,
                          svsdp_lowpass1_state_t *state,
                          const svsdp_lowpass1_inputs_t *in,
@@ -95,9 +96,10 @@ typedef struct {
 int svsdp_lowpass2_init(const svsdp_lowpass2_params_t *params,
                         svsdp_lowpass2_state_t *state, svsdp_real initial);
 
-/* One cycle. A non-finite u or dt_s, dt_s <= 0 or dt_s at or beyond the
- * Nyquist margin above holds the last output with SVSDP_FLAG_INPUT_INVALID
- * and leaves the state (and the cached coefficients) unchanged. */
+/* One cycle; both output fields are written on every path. A non-finite u
+ * or dt_s, dt_s <= 0 or dt_s at or beyond the Nyquist margin above (or an
+ * overflow): y = the last output, flags = SVSDP_FLAG_INPUT_INVALID, the
+ * state (and the cached coefficients) unchanged. */
 void svsdp_lowpass2_step(const svsdp_lowpass2_params_t *params,
                          svsdp_lowpass2_state_t *state,
                          const svsdp_lowpass2_inputs_t *in,

@@ -54,7 +54,11 @@ int svsdp_level_init(const svsdp_level_params_t *params, svsdp_level_state_t *st
 /* The level pressure reference for geometry and pressures g. */
 svsdp_real svsdp_level_reference(const svsdp_level_params_t *params, const svsdp_w2_t *g);
 
-/* One cycle. A NaN/inf input holds the last QH (clamped into the bounds). */
+/* One cycle; every output field is written on every path. A NaN/inf input
+ * (a field of g or in; dt_s <= 0), or a reference that overflows: flags =
+ * INPUT_INVALID, pH_ref_Pa = error_Pa = 0, qh_m3ps = the last QH clamped
+ * into [qh_min, qh_max] (0 when a bound is not finite); the state is not
+ * touched. */
 void svsdp_level_step(const svsdp_level_params_t *params, svsdp_level_state_t *state, const svsdp_w2_t *g,
                       const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out);
 

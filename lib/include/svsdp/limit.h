@@ -12,9 +12,11 @@ extern "C" {
 #endif
 
 /* Saturation: clamp u into [lo, hi] (lo <= hi; both may change every call).
- * *flags gets SVSDP_FLAG_SATURATED when clamping happened. A NaN/inf u or
- * bound returns `fallback` (the caller's safe value) and
- * SVSDP_FLAG_INPUT_INVALID. lo > hi is treated as lo = hi = the midpoint. */
+ * *flags gets SVSDP_FLAG_SATURATED when clamping happened (ORed in: the
+ * caller clears it, so that several calls can collect their flags; flags may
+ * be NULL). A NaN/inf u or bound returns `fallback` (the caller's safe value)
+ * and SVSDP_FLAG_INPUT_INVALID. lo > hi is treated as lo = hi = the
+ * midpoint. */
 svsdp_real svsdp_saturate(svsdp_real u, svsdp_real lo, svsdp_real hi, svsdp_real fallback,
                           unsigned *flags);
 
@@ -44,7 +46,9 @@ typedef struct {
 int svsdp_rate_limiter_init(const svsdp_rate_limiter_params_t *params,
                             svsdp_rate_limiter_state_t *state, svsdp_real initial);
 
-/* One cycle. A non-finite u or dt_s <= 0 holds the last output. */
+/* One cycle; both output fields are written on every path. A non-finite u
+ * or dt_s, or dt_s <= 0: out = the last output, flags = INPUT_INVALID, the
+ * state unchanged. */
 void svsdp_rate_limiter_step(const svsdp_rate_limiter_params_t *params,
                              svsdp_rate_limiter_state_t *state,
                              const svsdp_rate_limiter_inputs_t *in,

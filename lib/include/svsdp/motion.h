@@ -82,8 +82,12 @@ int svsdp_motion_init(const svsdp_motion_params_t *params, svsdp_motion_state_t 
 void svsdp_motion_schedule(const svsdp_motion_params_t *params, const svsdp_decoupler_params_t *dec,
                            const svsdp_w2_t *g, svsdp_real *kad_m3psPa, svsdp_real *capacitance_m3pPa);
 
-/* One cycle with the geometry and load pressure of W2. On a NaN/inf input
- * the last flow is held and INPUT_INVALID raised (the state untouched). */
+/* One cycle with the geometry and load pressure of W2; every output field
+ * is written on every path. On a NaN/inf input (a real field of in or any
+ * field of g; dt_s <= 0), or a result that overflows: flags = INPUT_INVALID,
+ * ql_m3ps = the last flow, correction_mps = the last PI output, pL_load_Pa =
+ * the estimate, error_m = kad_m3psPa = capacitance_m3pPa = pL_ff_Pa = 0; the
+ * state is not touched. */
 void svsdp_motion_step(const svsdp_motion_params_t *params, const svsdp_decoupler_params_t *dec,
                        svsdp_motion_state_t *state, const svsdp_w2_t *g,
                        const svsdp_motion_inputs_t *in, svsdp_motion_outputs_t *out);

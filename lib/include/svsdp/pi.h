@@ -77,6 +77,7 @@ int svsdp_pi_set_integral(svsdp_pi_state_t *state, svsdp_real value);
  * Tracking (track != 0): out = clamp(track_value) and the integral becomes
  * out - kp*error, so the first automatic step after it gives the same
  * output if the error has not changed (bumpless); no integration.
+ * Every output field is written on every path.
  * Invalid input: error, dt_s, lo, hi (and track_value while tracking) not
  * finite, dt_s <= 0, or a result that overflows: out = the last output,
  * p_part = 0, i_part = the integral, the state is unchanged and

@@ -113,9 +113,10 @@ int svsdp_trajectory_start(const svsdp_trajectory_params_t *params,
 int svsdp_trajectory_stop(const svsdp_trajectory_params_t *params,
                           svsdp_trajectory_state_t *state);
 
-/* One cycle: advance the time by dt_s and output the plan at that time. A
- * non-finite or non-positive dt_s does not advance the time: the output is
- * held (the plan at the unchanged time) with SVSDP_FLAG_INPUT_INVALID. The
+/* One cycle: advance the time by dt_s and output the plan at that time;
+ * every output field is written on every path. A non-finite or
+ * non-positive dt_s does not advance the time: the output is held (the plan
+ * at the unchanged time) with flags = SVSDP_FLAG_INPUT_INVALID. The
  * params are not read (the plan is in the state); they are passed for the
  * library's uniform signature. */
 void svsdp_trajectory_step(const svsdp_trajectory_params_t *params,

@@ -9,8 +9,11 @@
  *   - svsdp_<block>_step(const params *, state *, const inputs *, outputs *):
  *     one cyclic call with this cycle's inputs, dt_s among them. It cannot
  *     fail by contract: problems are reported in the outputs' flags.
- * A non-finite (NaN/inf) input never reaches an output: the block holds its
- * last output and raises SVSDP_FLAG_INPUT_INVALID.
+ * A step writes every field of its outputs on every path (lib/tests/
+ * test_outputs.c checks it with NaN inputs). A non-finite (NaN/inf) input
+ * never reaches an output: the block holds its last output, raises
+ * SVSDP_FLAG_INPUT_INVALID and writes the other outputs as its header says
+ * (0 where there is nothing to hold).
  *
  * svsdp_real is float when SVSDP_REAL_FLOAT is defined at compile time, else
  * double (IEC 61131-3 REAL and LREAL). Both builds pass the tests.

@@ -30,9 +30,11 @@ typedef struct {
  * does not start at 0, end at 1 and increase strictly, a non-finite value). */
 int svsdp_valve_check(const svsdp_valve_params_t *params);
 
-/* Command in [0, 1] that passes q_m3ps at upstream pressure p_Pa. Flags:
- * SATURATED when q needs more than fully open, INFEASIBLE when q < 0 (the
- * valve can only bleed: command 0), INPUT_INVALID (command 0) for NaN/inf. */
+/* Command in [0, 1] that passes q_m3ps at upstream pressure p_Pa, returned
+ * on every path. Flags (ORed into *flags, which the caller clears, so that
+ * several calls collect theirs; may be NULL): SATURATED when q needs more
+ * than fully open, INFEASIBLE when q < 0 (the valve can only bleed: command
+ * 0), INPUT_INVALID (command 0: shut) for NaN/inf. */
 svsdp_real svsdp_valve_command(const svsdp_valve_params_t *params, svsdp_real q_m3ps, svsdp_real p_Pa,
                                unsigned *flags);
 
