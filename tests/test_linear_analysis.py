@@ -1,6 +1,6 @@
 """Linear analysis: the compensators W1/W2, the RGA of the original and the
 compensated system (paper fig. 5) and the loop margins of the controller as
-designed (paper eq. 23, table II; acceptance of DESIGN.md section 4)."""
+designed (paper eq. 23, table II; the acceptance in docs/control.md, "Loop margins")."""
 import json
 import math
 

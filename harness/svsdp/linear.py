@@ -23,7 +23,7 @@ PLANT_OUTPUTS = ["x", "pA", "pB"]
 
 @dataclass(frozen=True)
 class Geometry:
-    """Operating-point geometry of W2 (DESIGN.md section 3)."""
+    """Operating-point geometry of W2 (docs/control.md "Decoupling")."""
     x_m: float
     alpha: float
     h: float
@@ -48,7 +48,7 @@ def lambda_delta(ctrl, geo: Geometry, direction: int = 1) -> tuple[float, float]
 
 
 def forward_matrix(ctrl, geo: Geometry, direction: int = 1) -> np.ndarray:
-    """[QL, QH, Q0] from [wm, QAV, QBV] (DESIGN.md section 3, paper eq. 18
+    """[QL, QH, Q0] from [wm, QAV, QBV] (docs/control.md "Decoupling", paper eq. 18
     with the method-1 constraint Q0 = QAV - QBV/H)."""
     a, h = geo.alpha, geo.h
     lam, dlt = lambda_delta(ctrl, geo, direction)

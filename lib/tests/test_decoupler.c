@@ -1,6 +1,7 @@
 /* Decoupling W2, W1 and the switching compensation (svsdp/decoupler.h),
- * against DESIGN.md section 3 evaluated independently in double precision,
- * with the bench geometry and pumps (configs/plant.yaml). */
+ * against the equations of docs/control.md "Decoupling" evaluated
+ * independently in double precision, with the bench geometry and pumps
+ * (configs/plant.yaml). */
 #include "check.h"
 #include "svsdp/decoupler.h"
 
@@ -120,7 +121,7 @@ static void w2_clamps_the_position_into_the_stroke(void **unused) {
 
 /* ---- W1 -------------------------------------------------------------- */
 
-/* The forward map of DESIGN.md section 3, in double, with Lambda and Delta
+/* The forward map of docs/control.md "Decoupling", in double, with Lambda and Delta
  * computed here for the direction W1 reports. */
 static void forward(double h, int direction, const svsdp_w1_t *o, double *ql, double *qh, double *qh_scale) {
     const double lam = lambda_ref(h, direction), del = delta_ref(direction);
@@ -241,7 +242,7 @@ static void feasibility_bound_is_nonnegative_and_keeps_valve_flows_nonnegative(v
     }
 }
 
-/* DESIGN.md 3: "the bound is >= 0 in both directions". Inside the SCM band
+/* docs/control.md "Decoupling": "the bound is >= 0 in both directions". Inside the SCM band
  * the direction is deliberately kept while the speed W1 asks for may have the
  * other sign; the bound must still not ask for a negative QH. */
 static void feasibility_bound_is_nonnegative_inside_the_hysteresis_band(void **unused) {

@@ -1,6 +1,6 @@
 /*
  * svsdp/controller.h - the SvSDP drive controller: one block composing the
- * whole library (DESIGN.md section 6, data flow of one cycle):
+ * whole library (docs/control.md "One cycle", the data flow of one cycle):
  *
  *   plausibility + requests (supervisor) -> W2 (pL, pH) -> references
  *   (trajectory, hold position, pressurizing dither) -> motion controller
