@@ -296,9 +296,7 @@ def fields(args) -> int:
     lines += ["#endif", ""]
     path = pathlib.Path(args.output)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = "\n".join(lines)
-    if not path.exists() or path.read_text() != text:
-        path.write_text(text)
+    path.write_text("\n".join(lines))
     return 0
 
 
