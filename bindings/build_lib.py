@@ -28,9 +28,9 @@ _INCLUDE_RE = re.compile(r'^#include\s+"svsdp/(\w+\.h)"', re.M)
 _REAL_TYPEDEF = re.compile(r"^typedef (float|double) svsdp_real;\s*$", re.M)
 
 
-def headers_in_include_order() -> list[pathlib.Path]:
-    """All public headers, each after the headers it includes."""
-    folder = INCLUDE / "svsdp"
+def headers_in_include_order(include: pathlib.Path = INCLUDE) -> list[pathlib.Path]:
+    """All public headers (of include/svsdp), each after the headers it includes."""
+    folder = pathlib.Path(include) / "svsdp"
     deps = {h.name: set(_INCLUDE_RE.findall(h.read_text())) for h in folder.glob("*.h")}
     ordered, done = [], set()
 
@@ -49,13 +49,15 @@ def headers_in_include_order() -> list[pathlib.Path]:
     return ordered
 
 
-def headers_for(real: str) -> list[pathlib.Path]:
-    return headers_in_include_order() + (SIM_HEADERS if real == "double" else [])
+def headers_for(real: str, include: pathlib.Path = INCLUDE) -> list[pathlib.Path]:
+    """The library's headers, and for the double build the hosted layer's
+    and the plant's (the native module the harness simulates with)."""
+    return headers_in_include_order(include) + (SIM_HEADERS if real == "double" else [])
 
 
-def cdef_for(real: str) -> str:
+def cdef_for(real: str, include: pathlib.Path = INCLUDE) -> str:
     parts = [f"typedef {real} svsdp_real;"]
-    for header in headers_for(real):
+    for header in headers_for(real, include):
         parts.append(_REAL_TYPEDEF.sub("", header_to_cdef(header.read_text())))
     return "\n".join(parts)
 

@@ -1,6 +1,6 @@
 /*
  * svsdp/controller.h - the SvSDP drive controller: one block composing the
- * whole library (DESIGN.md section 6, data flow of one cycle):
+ * whole library (docs/control.md "One cycle", the data flow of one cycle):
  *
  *   plausibility + requests (supervisor) -> W2 (pL, pH) -> references
  *   (trajectory, hold position, pressurizing dither) -> motion controller
@@ -56,6 +56,10 @@
 #include "svsdp/types.h"
 #include "svsdp/valve.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_decoupler_params_t decoupler;
     svsdp_motion_params_t motion;
@@ -68,7 +72,7 @@ typedef struct {
     svsdp_real safe_valve_b_cmd;
     svsdp_real pressurize_dither_m;      /* amplitude of the pressurizing motion, >= 0 */
     svsdp_real pressurize_period_s;      /* its period, > 0 */
-    int load_hold_concept;               /* svsdp_hold_concept_t */
+    int32_t load_hold_concept;           /* svsdp_hold_concept_t */
     svsdp_real hold_valve_settle_s;      /* time the PVLH valves need to close or open, > 0 */
     svsdp_real speed_limit_radps;        /* |wm_ref| limit, > 0 */
     svsdp_real pressure_limit_Pa;        /* chamber pressure the motion yields at (gauge, below the relief), > 0 */
@@ -101,18 +105,18 @@ typedef struct {
     svsdp_real resume_target_m;          /* target of the move a HOLD interrupted */
     svsdp_real dither_phase_s;
     svsdp_real last_x_ref_m;             /* last cycle's reference, for the following error */
-    int hold_phase;                      /* svsdp_hold_phase_t */
+    int32_t hold_phase;                  /* svsdp_hold_phase_t */
     svsdp_real hold_timer_s;             /* time in CLOSING or OPENING */
     svsdp_real last_wm_ref_radps;        /* last cycle's commands, for the monitors */
     svsdp_real last_q_av_ref_m3ps;
     int pressure_limited;                /* last cycle: +1 QL bounded by pA, -1 by pB, 0 free */
-    int stop_planned;                    /* stop category the trajectory's stop was planned for, -1 none */
+    int32_t stop_planned;                /* svsdp_stop_category_t the trajectory's stop was planned for, -1 none */
 } svsdp_controller_state_t;
 
 typedef struct {
     svsdp_real x_m, pA_Pa, pB_Pa, wm_radps;  /* measurements, gauge pressures */
     svsdp_real dt_s;                         /* time since the last step, > 0 */
-    svsdp_request_t request;                 /* SVSDP_REQUEST_NONE most cycles */
+    int32_t request;                         /* svsdp_request_t: SVSDP_REQUEST_NONE most cycles */
     svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
     unsigned stale;                          /* SVSDP_STALE_*: measurements not (yet) fresh */
     unsigned held;                           /* SVSDP_STALE_* bits: not refreshed this cycle, within the timeout */
@@ -133,10 +137,10 @@ typedef struct {
     svsdp_real q_av_ref_m3ps, q_bv_ref_m3ps;
     svsdp_real kad_m3psPa, h;
     svsdp_real pL_load_Pa;                   /* static load pressure estimate (motion) */
-    int hold_phase;                          /* svsdp_hold_phase_t */
-    int state;                               /* svsdp_state_t */
+    int32_t hold_phase;                      /* svsdp_hold_phase_t */
+    int32_t state;                           /* svsdp_state_t */
     unsigned faults;                         /* latched SVSDP_FAULT_* */
-    int refusal;                             /* svsdp_refusal_t of this cycle's request */
+    int32_t refusal;                         /* svsdp_refusal_t of this cycle's request */
     unsigned flags;                          /* SVSDP_FLAG_* of the blocks, ORed */
 } svsdp_controller_outputs_t;
 
@@ -154,8 +158,16 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
                                 svsdp_real *qh_min_m3ps, svsdp_real *qh_max_m3ps);
 
 /* One control cycle. Never fails; see the outputs' state, faults, refusal.
- * Every output field is written every cycle. An enabled controller given a
- * non-finite or non-positive dt_s faults (CONTROL_INVALID). RESUME is
+ * Every output field is written every cycle, on every path. A NaN/inf
+ * measurement (SENSOR_INVALID) or a non-finite or non-positive dt_s (an
+ * enabled controller faults: CONTROL_INVALID) runs no control block: both
+ * react with STOP 0, so from that cycle the outputs are the safe ones
+ * (drive_enable 0, wm_ref_radps 0, the safe valve commands, the PVLH valves
+ * shut, every flow 0), with x_ref_m = the measured position (the hold
+ * position when that is not finite), v_ref_mps = a_ref_mps2 = pH_ref_Pa =
+ * kad_m3psPa = 0, pL_Pa, pH_Pa and h from W2 at the hold position with zero
+ * pressures, pL_load_Pa the motion's estimate. A NaN target_m is read only
+ * with a MOVE, which it makes refused (TARGET_INVALID). RESUME is
  * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running.
  * The monitors (svsdp/supervisor.h) get the drive's speed and status, the
  * last cycle's speed reference and the piston speed the pump flow implies,
@@ -163,5 +175,9 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
  * with the part of it that compresses the oil, V_A/beta dpA/dt / Ap. */
 void svsdp_controller_step(const svsdp_controller_params_t *params, svsdp_controller_state_t *state,
                            const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_CONTROLLER_H */

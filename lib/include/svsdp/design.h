@@ -21,6 +21,10 @@
 #include "svsdp/controller.h"
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The physical model the design uses (configs/plant.yaml, nominal). */
 typedef struct {
     svsdp_real piston_diameter_m, rod_diameter_m, stroke_m;
@@ -35,7 +39,7 @@ typedef struct {
     svsdp_real valve_opening_at_command[SVSDP_VALVE_TABLE_POINTS];
     svsdp_real valve_natural_frequency_radps, valve_damping;
     svsdp_real drive_natural_frequency_radps, drive_damping, drive_speed_limit_radps;
-    int load_hold_concept;                  /* svsdp_hold_concept_t: the valves fitted */
+    int32_t load_hold_concept;              /* svsdp_hold_concept_t: the valves fitted */
     svsdp_real hold_valve_time_constant_s;  /* PVLH opening lag, > 0 */
 } svsdp_design_model_t;
 
@@ -93,5 +97,9 @@ int svsdp_design(const svsdp_design_model_t *model, const svsdp_design_targets_t
 
 /* Entrained-air bulk modulus at gauge pressure p_Pa (the plant's model). */
 svsdp_real svsdp_design_bulk_modulus(const svsdp_design_model_t *model, svsdp_real p_Pa);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_DESIGN_H */

@@ -26,6 +26,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     svsdp_real kp;        /* >= 0, output units per error unit */
     svsdp_real ti_s;      /* > 0, integral (reset) time */
@@ -73,11 +77,16 @@ int svsdp_pi_set_integral(svsdp_pi_state_t *state, svsdp_real value);
  * Tracking (track != 0): out = clamp(track_value) and the integral becomes
  * out - kp*error, so the first automatic step after it gives the same
  * output if the error has not changed (bumpless); no integration.
+ * Every output field is written on every path.
  * Invalid input: error, dt_s, lo, hi (and track_value while tracking) not
  * finite, dt_s <= 0, or a result that overflows: out = the last output,
  * p_part = 0, i_part = the integral, the state is unchanged and
  * SVSDP_FLAG_INPUT_INVALID is set. */
 void svsdp_pi_step(const svsdp_pi_params_t *params, svsdp_pi_state_t *state,
                    const svsdp_pi_inputs_t *in, svsdp_pi_outputs_t *out);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_PI_H */

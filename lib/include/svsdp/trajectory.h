@@ -43,6 +43,10 @@
 
 #include "svsdp/types.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SVSDP_TRAJECTORY_SEGMENTS 7
 
 typedef struct {
@@ -109,9 +113,10 @@ int svsdp_trajectory_start(const svsdp_trajectory_params_t *params,
 int svsdp_trajectory_stop(const svsdp_trajectory_params_t *params,
                           svsdp_trajectory_state_t *state);
 
-/* One cycle: advance the time by dt_s and output the plan at that time. A
- * non-finite or non-positive dt_s does not advance the time: the output is
- * held (the plan at the unchanged time) with SVSDP_FLAG_INPUT_INVALID. The
+/* One cycle: advance the time by dt_s and output the plan at that time;
+ * every output field is written on every path. A non-finite or
+ * non-positive dt_s does not advance the time: the output is held (the plan
+ * at the unchanged time) with flags = SVSDP_FLAG_INPUT_INVALID. The
  * params are not read (the plan is in the state); they are passed for the
  * library's uniform signature. */
 void svsdp_trajectory_step(const svsdp_trajectory_params_t *params,
@@ -122,5 +127,9 @@ void svsdp_trajectory_step(const svsdp_trajectory_params_t *params,
 /* Planned total time of the current plan (the move, or the stop after
  * svsdp_trajectory_stop), counted from its start; 0 for a NULL state. */
 svsdp_real svsdp_trajectory_duration_s(const svsdp_trajectory_state_t *state);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_TRAJECTORY_H */

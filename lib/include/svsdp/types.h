@@ -9,16 +9,40 @@
  *   - svsdp_<block>_step(const params *, state *, const inputs *, outputs *):
  *     one cyclic call with this cycle's inputs, dt_s among them. It cannot
  *     fail by contract: problems are reported in the outputs' flags.
- * A non-finite (NaN/inf) input never reaches an output: the block holds its
- * last output and raises SVSDP_FLAG_INPUT_INVALID.
+ * A step writes every field of its outputs on every path (lib/tests/
+ * test_outputs.c checks it with NaN inputs). A non-finite (NaN/inf) input
+ * never reaches an output: the block holds its last output, raises
+ * SVSDP_FLAG_INPUT_INVALID and writes the other outputs as its header says
+ * (0 where there is nothing to hold).
  *
  * svsdp_real is float when SVSDP_REAL_FLOAT is defined at compile time, else
  * double (IEC 61131-3 REAL and LREAL). Both builds pass the tests.
+ *
+ * Public structs have one layout on every target (for a given svsdp_real):
+ *   - a field that holds the values of an enum is an int32_t, never the enum
+ *     type, and its comment names the enum (`int32_t state;` commented
+ *     `svsdp_state_t`). The size of an enum type is the compiler's choice:
+ *     arm-none-eabi-gcc makes these enums 1 byte (-fshort-enums is the AAPCS
+ *     default for bare metal), x86 compilers 4 bytes. int32_t holds every
+ *     enum constant (they are ints) and is 4 bytes everywhere; the enums stay
+ *     as the named constants;
+ *   - the other integer fields are int or unsigned, 32 bits on every target
+ *     the library supports (the layout check verifies it);
+ *   - no pointers (4 bytes on the Cortex-M4F, 8 on x86-64), no bit-fields,
+ *     no #if inside a struct.
+ * `make lib-abi` (bindings/abi.py) checks it: sizeof, alignment and the
+ * offset and size of every field of every public struct, read from the
+ * headers, are compared between the Cortex-M4F and the x86-64 build.
  */
 #ifndef SVSDP_TYPES_H
 #define SVSDP_TYPES_H
 
 #include <math.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #ifdef SVSDP_REAL_FLOAT
 typedef float svsdp_real;
@@ -64,5 +88,9 @@ enum {
 
 /* Nonzero when v is finite (not NaN, not inf); type-generic C99 isfinite. */
 #define svsdp_finite(v) isfinite(v)
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SVSDP_TYPES_H */
