@@ -50,7 +50,7 @@ int svsdp_rollout_run(const svsdp_rollout_model_t *model, svsdp_rollout_state_t 
         in.pB_Pa = (svsdp_real)meas->pB_Pa;
         in.wm_radps = (svsdp_real)meas->wm_radps;
         in.dt_s = (svsdp_real)period;
-        in.request = (svsdp_request_t)request;
+        in.request = (int32_t)request;
         in.target_m = (svsdp_real)target_m;
         in.drive_status = (state->out.drive_enable ? (unsigned)SVSDP_DRIVE_ENABLED : 0u) |
                           (meas->drive_limited ? (unsigned)SVSDP_DRIVE_LIMIT : 0u);
