@@ -258,4 +258,5 @@ bench: all $(BUILD)/bench/controller_replay lib-arm $(BUILD)/tests/slcan_rig
 	$(PY) bench/bench_faults.py
 
 clean:
-	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ tests/__pycache__
+	rm -rf $(BUILD) harness/svsdp/_plant_cffi*.so harness/svsdp/_lib_*.so harness/svsdp/__pycache__ \
+	  harness/svsdp/*/__pycache__ tests/__pycache__

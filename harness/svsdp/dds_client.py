@@ -31,8 +31,8 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from .dds_types import (TOPIC_COMMAND, TOPIC_SETPOINT, TOPIC_STATUS, TOPIC_TELEMETRY, Command, CommandKind,
-                        Setpoint, Status, Telemetry)
+from .io.dds_types import (TOPIC_COMMAND, TOPIC_SETPOINT, TOPIC_STATUS, TOPIC_TELEMETRY, Command, CommandKind,
+                           Setpoint, Status, Telemetry)
 
 __all__ = ["RuntimeClient", "CommandKind", "Command", "Setpoint", "Status", "Telemetry", "command_kind"]
 

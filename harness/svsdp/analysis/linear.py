@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from .plant import Plant, hydraulic_natural_frequency_Hz
+from ..sim.plant import Plant, hydraulic_natural_frequency_Hz
 
 PLANT_INPUTS = ["w_ref", "qav_ref", "qbv_ref"]
 PLANT_OUTPUTS = ["x", "pA", "pB"]

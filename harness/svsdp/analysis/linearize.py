@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plant import Plant, hydraulic_natural_frequency_Hz
+from ..sim.plant import Plant, hydraulic_natural_frequency_Hz
 
 
 def linearize_report(plant: Plant, x_m: float, p0_Pa: float, direction: int = 1) -> dict:

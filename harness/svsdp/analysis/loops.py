@@ -38,7 +38,7 @@ import control
 import numpy as np
 
 from . import linear
-from .plant import Plant
+from ..sim.plant import Plant
 
 DEFAULT_DELAY_S = 1.0e-3
 PADE_ORDER = 2
@@ -148,7 +148,7 @@ def margin_table(plant: Plant, ctrl, positions_m, pressures_Pa, delay_s: float =
                  direction: int = 1, progress: bool = False) -> dict:
     """Both loops at every (position, pressure). progress: a progress bar on
     stderr (svsdp.progress) when the table takes over a second."""
-    from .progress import progress as progress_bar
+    from ..progress import progress as progress_bar
 
     points = [(round(float(x), 9), float(p), loop)
               for p in pressures_Pa for loop in ("motion", "level") for x in positions_m]

@@ -45,7 +45,7 @@ from typing import Optional
 
 import numpy as np
 
-from .controller import STATES  # svsdp_state_t names, from the library
+from ..control.controller import STATES  # svsdp_state_t names, from the library
 
 TELEMETRY = "/svsdp/telemetry"
 STATUS = "/svsdp/status"
@@ -428,7 +428,7 @@ def simulate_summary(log: Log) -> tuple[dict, np.ndarray, np.ndarray]:
     nan = any(not np.all(np.isfinite(plant[n] if n in plant.dtype.names else ctrl[n])) for n in numeric)
     fault_bits = int(ctrl["faults"][-1])
     try:
-        from .controller import fault_names
+        from ..control.controller import fault_names
         faults = fault_names(fault_bits)
     except Exception:      # the controller binding is not built: the bits
         faults = [f"bit{i}" for i in range(32) if fault_bits & (1 << i)]
@@ -475,8 +475,8 @@ def hold_window_from_states(t: np.ndarray, state: np.ndarray) -> Optional[tuple[
 
 
 def energy_from_log(plant: np.ndarray, ctrl: np.ndarray) -> dict:
-    """svsdp.energy's keys recomputed from a log with the power fields."""
-    from . import energy
+    """svsdp.energy.metrics's keys recomputed from a log with the power fields."""
+    from ..energy import metrics as energy
 
     window = hold_window_from_states(plant["t_s"], ctrl["state"])
     return energy.summary(plant["t_s"], plant["electrical_power_W"], plant["hydraulic_output_power_W"],
@@ -512,7 +512,7 @@ def report(path: str | pathlib.Path, out_dir: str | pathlib.Path, stop_ramp_s: O
             try:
                 stop_ramp_s = float(meta["stop_ramp_s"])
             except (KeyError, ValueError):
-                from .record import runtime_defaults
+                from ..io.record import runtime_defaults
                 stop_ramp_s = runtime_defaults()["stop_ramp_s"]
         info, tel = record_summary(log, stop_ramp_s)
         info["log"]["stop_ramp_s"] = stop_ramp_s

@@ -6,18 +6,18 @@ import json
 import pathlib
 import sys
 
-from . import paths
-from .config import ConfigError
+from .. import paths
+from ..config import ConfigError
 
 
 def _plant(args):
-    from .plant import Plant
+    from ..sim.plant import Plant
     return Plant.from_yaml(args.plant or paths.config_dir() / "plant.yaml")
 
 
 def cmd_simulate(args) -> int:
-    from .config import parse_overrides
-    from .run import run_scenario
+    from ..config import parse_overrides
+    from ..sim.run import run_scenario
 
     if args.drive == "vcd" and args.mcap:
         raise ConfigError("--mcap", args.mcap, "MCAP logs are written for --drive svsdp (the VCD has --summary, --plot)")
@@ -31,10 +31,10 @@ def cmd_simulate(args) -> int:
         _print_vcd(sc, info, args)
         return 1 if info["nan_detected"] else 0
     if args.mcap:
-        from .mcap_log import write_run
+        from ..io.mcap_log import write_run
         write_run(args.mcap, sc.name, result["log"], inputs=result.get("inputs"), controller=result.get("controller"))
     if args.plot:
-        from . import plots
+        from ..analysis import plots
         title = f"{sc.name}: {sc.description}"
         if sc.mode == "open-loop":
             plots.open_loop_figure(args.plot, title, result["log"], result["inputs"])
@@ -88,7 +88,7 @@ def _print_vcd(sc, info: dict, args) -> None:
 
 
 def cmd_linearize(args) -> int:
-    from .analysis import linearize_report
+    from ..analysis.linearize import linearize_report
 
     report = linearize_report(_plant(args), args.x, args.p0, args.direction)
     text = json.dumps(report, indent=2) + "\n"
@@ -100,8 +100,8 @@ def cmd_linearize(args) -> int:
 
 
 def cmd_power(args) -> int:
-    from .config import parse_overrides
-    from .power import compare, table
+    from ..config import parse_overrides
+    from ..energy.power import compare, table
 
     rows, runs = compare(args.scenario, parse_overrides(args.set), args.concept or ["none", "pocv", "pvlh"],
                          plant_yaml=args.plant, controller_yaml=args.controller, progress=not args.quiet)
@@ -110,16 +110,16 @@ def cmd_power(args) -> int:
         pathlib.Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
         print(f"  comparison: {args.json}")
     if args.plot:
-        from .power import figure
+        from ..energy.power import figure
         figure(args.plot, runs)
         print(f"  plot: {args.plot}")
     return 0
 
 
 def _plant_and_controller(args):
-    from . import controller as controller_mod
-    from .config import parse_overrides
-    from .plant import Plant, load_params
+    from ..control import controller as controller_mod
+    from ..config import parse_overrides
+    from ..sim.plant import Plant, load_params
 
     overrides = parse_overrides(args.set)
     unknown = set(overrides) - {"plant", "controller"}
@@ -137,12 +137,12 @@ def _write_json(path, report) -> None:
 
 
 def cmd_poles(args) -> int:
-    from .linear import pole_sweep
+    from ..analysis.linear import pole_sweep
 
     sweep = pole_sweep(_plant(args), args.p0, args.n, args.direction)
     _write_json(args.json, sweep)
     if args.plot:
-        from .linear_plots import poles_figure
+        from ..analysis.linear_plots import poles_figure
         poles_figure(args.plot, sweep)
     f = [row["hydraulic_natural_frequency_Hz"] for row in sweep["positions"]]
     print(f"p0 = {args.p0 / 1e5:g} bar, {args.n} positions: hydraulic natural frequency {min(f):.2f} .. "
@@ -153,13 +153,13 @@ def cmd_poles(args) -> int:
 def cmd_rga(args) -> int:
     import numpy as np
 
-    from .linear import rga_sweep
+    from ..analysis.linear import rga_sweep
 
     plant, ctrl = _plant_and_controller(args)
     report = rga_sweep(plant, ctrl, args.x, args.p0, np.logspace(0, 3, args.n), args.direction)
     _write_json(args.json, report)
     if args.plot:
-        from .linear_plots import rga_figure
+        from ..analysis.linear_plots import rga_figure
         rga_figure(args.plot, report)
     w = np.array(report["w_radps"])
     band = (w >= 1.0) & (w <= 100.0)
@@ -173,7 +173,7 @@ def cmd_rga(args) -> int:
 def cmd_margins(args) -> int:
     import numpy as np
 
-    from .loops import margin_table
+    from ..analysis.loops import margin_table
 
     plant, ctrl = _plant_and_controller(args)
     pressures = args.p0 or [4.0e5, 30.0e5, 100.0e5]
@@ -181,7 +181,7 @@ def cmd_margins(args) -> int:
                          args.delay, args.direction, progress=not args.quiet)
     _write_json(args.json, table)
     if args.plot:
-        from .linear_plots import margins_figure
+        from ..analysis.linear_plots import margins_figure
         margins_figure(args.plot, table)
     for loop in ("motion", "level"):
         for p0 in pressures:
@@ -269,10 +269,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override a config value, DOC = plant, controller, scenario or vcd; repeatable")
     power.set_defaults(func=cmd_power)
     # engineering tools, each registering its own subcommands
-    from . import cli_ident, cli_identify_plant, cli_record
-    cli_ident.register(sub)           # excite, identify drive (creates `identify`)
-    cli_identify_plant.register(sub)  # identify plant (adds to `identify`)
-    cli_record.register(sub)          # record, report
+    from . import identify_drive, identify_plant, record
+    identify_drive.register(sub)      # excite, identify drive (creates `identify`)
+    identify_plant.register(sub)      # identify plant (adds to `identify`)
+    record.register(sub)              # record, report
     return parser
 
 
@@ -283,7 +283,3 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError) as exc:
         print(f"svsdp: error: {exc}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

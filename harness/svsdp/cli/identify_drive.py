@@ -11,14 +11,14 @@ import argparse
 import json
 import pathlib
 
-# Kept here so that building the parser does not import SciPy (svsdp.identify
-# does); the tests check that they equal svsdp.identify's.
+# Kept here so that building the parser does not import SciPy (svsdp.ident.drive
+# does); the tests check that they equal svsdp.ident.drive's.
 METHODS = ("arx", "armax")
 DEFAULT_ORDERS = (2, 3, 2)
 
 
 def _orders(text: str):
-    from .identify import IdentificationError, parse_orders
+    from ..ident.drive import IdentificationError, parse_orders
 
     try:
         return parse_orders(text)
@@ -37,7 +37,7 @@ def _fraction(text: str) -> float:
 
 
 def cmd_excite(args) -> int:
-    from . import excite
+    from ..ident import excite
 
     t, u, header = excite.generate(args.kind, args.duration, args.amplitude, dt_s=args.dt, seed=args.seed,
                                    f_min_hz=args.f_min, f_max_hz=args.f_max, offset=args.offset)
@@ -59,7 +59,7 @@ def cmd_excite(args) -> int:
 
 
 def cmd_identify_drive(args) -> int:
-    from . import identify
+    from ..ident import drive as identify
 
     record = identify.load(args.input)
     report = identify.identify_drive(record, method=args.method, orders=args.orders, delay=args.delay,
@@ -100,7 +100,7 @@ def _identify_targets(subparsers):
 def register(subparsers) -> None:
     """Add `excite` and `identify drive` to an argparse subparsers object
     (`identify` is created, or reused when already registered)."""
-    from .excite import KINDS
+    from ..ident.excite import KINDS
 
     ex = subparsers.add_parser("excite", help="write an excitation signal (PRBS, multisine, chirp) as CSV",
                                description="Excitation for identifying the drive's speed loop; the CSV "

@@ -1,13 +1,13 @@
-"""`svsdp identify plant`: the command line of svsdp.identify_plant.
+"""`svsdp identify plant`: the command line of svsdp.ident.plant.
 
 Wiring (cli.build_parser), by the convention shared with `identify drive`:
 
     identify = sub.add_parser("identify", help="identify model parameters from a recorded run")
     targets = identify.add_subparsers(dest="target", required=True)
-    cli_identify_plant.add_plant_parser(targets)
+    identify_plant.add_plant_parser(targets)
 
-or `cli_identify_plant.register(sub)`, which reuses an `identify` parser
-already registered on `sub` (or makes one): call it AFTER cli_ident.register
+or `identify_plant.register(sub)`, which reuses an `identify` parser
+already registered on `sub` (or makes one): call it AFTER identify_drive.register
 (sub), which adds `identify` unconditionally (argparse refuses a second
 `identify`). `--plant` and `--quiet` default to argparse.SUPPRESS, so the
 top-level `svsdp --plant FILE` (and a top-level --quiet) apply when the
@@ -24,7 +24,7 @@ import pathlib
 
 def add_plant_parser(identify_subparsers) -> argparse.ArgumentParser:
     """Add the `plant` target to the subparsers object of `identify`."""
-    from .identify_plant import DEFAULT_SIGNALS, SIGNALS
+    from ..ident.plant import DEFAULT_SIGNALS, SIGNALS
 
     p = identify_subparsers.add_parser(
         "plant", help="fit pump leakages, air fraction and friction to a recorded open-loop run",
@@ -78,9 +78,9 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def cmd_identify_plant(args) -> int:
-    from . import paths
-    from .identify_plant import fragment_text, identify, read_record, summary_lines
-    from .plant_include import load_params
+    from .. import paths
+    from ..ident.plant import fragment_text, identify, read_record, summary_lines
+    from ..sim.plant_include import load_params
 
     base_path = pathlib.Path(getattr(args, "plant", None) or paths.config_dir() / "plant.yaml")
     quiet = bool(getattr(args, "quiet", False))

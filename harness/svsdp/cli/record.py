@@ -1,10 +1,11 @@
-"""The `svsdp record` and `svsdp report` subcommands (record.py, report.py)."""
+"""The `svsdp record` and `svsdp report` subcommands (io/record.py, analysis/report.py)."""
 from __future__ import annotations
 
 
 def register(subparsers) -> None:
     """Add `record` and `report` to the `svsdp` subparsers (cli.build_parser)."""
-    from . import record, report
+    from ..analysis import report
+    from ..io import record
 
     rec = subparsers.add_parser("record", help="record the runtime's DDS topics (and raw CAN frames) into MCAP")
     record.add_arguments(rec)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import pathlib
 
-from . import config
+from .. import config
 from . import lib as libmod
 
 # configs/controller.yaml key -> (unit, field of svsdp_design_targets_t)

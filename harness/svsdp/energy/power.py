@@ -7,7 +7,7 @@ import copy
 
 import numpy as np
 
-from .run import Run, run_scenario
+from ..sim.run import Run, run_scenario
 
 KEYS = ("energy_in_J", "energy_out_J", "efficiency", "max_abs_tracking_error_m", "hold_power_W", "hold_drift_m")
 
@@ -50,7 +50,7 @@ def table(rows: list[dict]) -> str:
 def figure(path, runs: list[tuple[str, Run]]) -> None:
     """Paper fig. 10: the positions and the input/output power of each run
     (all share the scenario's control period)."""
-    from . import plots
+    from ..analysis import plots
 
     positions, drives = [], []
     t = x_ref = None

@@ -48,7 +48,7 @@ import time
 
 import numpy as np
 
-from .plant import INPUT_DTYPE, Plant, PlantError, param_table
+from ..sim.plant import INPUT_DTYPE, Plant, PlantError, param_table
 
 PLANT_TOPIC = "/svsdp/plant"
 INPUT_TOPIC = "/svsdp/inputs"
@@ -547,7 +547,7 @@ def _yaml_number(v: float) -> str:
 
 def fragment_text(report: dict, base_path: str | pathlib.Path | None = None) -> str:
     """A plant YAML fragment (section -> key -> quantity) with the identified
-    values; configs/plant.yaml can include it (svsdp.plant_include)."""
+    values; configs/plant.yaml can include it (svsdp.sim.plant_include)."""
     table = {row["name"]: row for row in param_table()}
     ref = f"identification of {pathlib.Path(report['input']).name}"
     by_section: dict[str, list[str]] = {}
@@ -582,7 +582,7 @@ def fragment_text(report: dict, base_path: str | pathlib.Path | None = None) -> 
             f"# base: {base_path or 'configs/plant.yaml'}; signals {', '.join(report['signals'])}; "
             f"leakage model {report['leakage_model']}; residual RMS "
             + ", ".join(f"{s} {r['rms']:.4g}" for s, r in report["residuals"].items()),
-            "# Include it from a plant YAML with  include: [THIS_FILE]  (svsdp.plant_include)."]
+            "# Include it from a plant YAML with  include: [THIS_FILE]  (svsdp.sim.plant_include)."]
     body = []
     for section, lines in by_section.items():
         body.append(f"{section}:")

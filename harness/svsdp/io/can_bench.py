@@ -7,7 +7,7 @@ it reads DriveCommand, ValveCommand, HoldValveCommand (the PVLH load-hold
 valves, every 10 ms) and RuntimeStatus and sends DriveFeedback,
 ChamberPressures and Position, encoded and decoded with cantools from the
 same DBC. ``command()`` gives the last commands as plant inputs and
-``advance(plant, ...)`` steps a svsdp.plant.Plant with them.
+``advance(plant, ...)`` steps a svsdp.sim.plant.Plant with them.
 
 The link: a pseudo-terminal has only one path (its slave, /dev/pts/N); the
 master is a bare file descriptor (reopening /proc/self/fd/N of a master
@@ -51,14 +51,14 @@ from typing import Any
 import can
 import cantools
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+ROOT = pathlib.Path(__file__).resolve().parents[3]
 DEFAULT_DBC = ROOT / "configs" / "svsdp.dbc"
 
 COMMAND_FRAMES = ("DriveCommand", "ValveCommand", "RuntimeStatus", "HoldValveCommand")
 FEEDBACK_FRAMES = ("DriveFeedback", "ChamberPressures", "Position")
 
 # The load-hold valve commands before the first HoldValveCommand frame:
-# open, what svsdp.plant.Plant.advance assumes (and what a drive without
+# open, what svsdp.sim.plant.Plant.advance assumes (and what a drive without
 # PVLH valves sends).
 HOLD_VALVE_DEFAULT = 1.0
 
@@ -252,7 +252,7 @@ class CanBench:
 
     @staticmethod
     def advance(plant: Any, cmd: Mapping[str, float] | None, load_force_N: float, n_steps: int) -> None:
-        """Step a svsdp.plant.Plant by n_steps with a command() (one control
+        """Step a svsdp.sim.plant.Plant by n_steps with a command() (one control
         period): the speed reference only while Enable is set (0 otherwise),
         the valve commands, and the load-hold valve commands as the
         hold_valve_a_cmd / hold_valve_b_cmd keywords of Plant.advance
@@ -304,11 +304,11 @@ class CanBench:
     @staticmethod
     def state_of(plant: Any) -> dict[str, float]:
         """x_m, pA_Pa, pB_Pa, wm_radps, torque_Nm, status from a
-        svsdp.plant.Plant (its outputs) or a mapping with those keys
+        svsdp.sim.plant.Plant (its outputs) or a mapping with those keys
         (torque_Nm or motor_torque_Nm, drive_status optional)."""
         out = plant.outputs if hasattr(plant, "outputs") else plant
         if not isinstance(out, Mapping):
-            raise TypeError("step(plant): a svsdp.plant.Plant or a mapping of x_m, pA_Pa, pB_Pa, wm_radps")
+            raise TypeError("step(plant): a svsdp.sim.plant.Plant or a mapping of x_m, pA_Pa, pB_Pa, wm_radps")
         torque = out.get("torque_Nm", out.get("motor_torque_Nm", 0.0))
         status = int(out.get("drive_status", 0))
         if "drive_limited" in out and out["drive_limited"]:

@@ -3,7 +3,7 @@
     svsdp record --out run.mcap [--duration S] [--until-stopped] [--can slcan:DEVICE]
 
 Channels (JSON messages, JSON-schema schemas derived from the IdlStruct
-fields of svsdp/dds_types.py: integer, number, string, boolean):
+fields of svsdp/io/dds_types.py: integer, number, string, boolean):
 
     /svsdp/telemetry   svsdp/telemetry  best effort (as the runtime writes it)
     /svsdp/status      svsdp/status     reliable, transient-local
@@ -25,7 +25,7 @@ wait for readers: telemetry published before discovery has matched (the
 first few cycles when the recorder starts first) is not received. Telemetry
 is written by the runtime's DDS thread in bursts (it drains its queue at
 least every 10 ms), so receive times come in bursts too: gaps are judged on
-the cycle numbers (see report.py).
+the cycle numbers (see analysis/report.py).
 """
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ import time
 import typing
 from typing import Any, Callable, Optional
 
-from . import paths
+from .. import paths
 
 TELEMETRY_CHANNEL = "/svsdp/telemetry"
 STATUS_CHANNEL = "/svsdp/status"
@@ -370,7 +370,7 @@ class Recorder:
         from cyclonedds.topic import Topic
         from cyclonedds.util import duration
 
-        from .dds_client import _acquire_domain
+        from ..dds_client import _acquire_domain
         from .dds_types import (TOPIC_COMMAND, TOPIC_SETPOINT, TOPIC_STATUS, TOPIC_TELEMETRY, Command, Setpoint,
                                 Status, Telemetry)
 
@@ -503,7 +503,7 @@ class Recorder:
                 pass
             self._can_thread = None
         if self._dds is not None:
-            from .dds_client import _delete, _release_domain
+            from ..dds_client import _delete, _release_domain
             for cond in getattr(self, "_conditions", []):
                 try:
                     self._waitset.detach(cond)

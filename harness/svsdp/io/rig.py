@@ -6,7 +6,7 @@ runtime (lock-step), with fault injection.
 The rig answers every command with a JSON line; injections take effect with
 the runtime's next DriveCommand ("effect" event, CLOCK_MONOTONIC ns, the
 runtime's clock too) and the first DriveCommand with Enable = 0 after it is
-the "safe" event. The python-can bench (svsdp.can_bench) stays for
+the "safe" event. The python-can bench (svsdp.io.can_bench) stays for
 protocol-level tests, where its timing does not matter."""
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import subprocess
 import threading
 import time
 
-from . import paths
+from .. import paths
 
 RIG = paths.REPO_ROOT / "build" / "tests" / "slcan_rig"
 

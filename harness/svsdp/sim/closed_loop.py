@@ -7,10 +7,10 @@ import time
 
 import numpy as np
 
-from . import energy
-from .controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, STATES, Controller, fault_names
+from ..energy import metrics as energy
+from ..control.controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, STATES, Controller, fault_names
 from .cstruct import dtype_of, to_record
-from ._plant_cffi import ffi as plant_ffi
+from .._plant_cffi import ffi as plant_ffi
 from .plant import OUTPUT_DTYPE, Plant
 from .scenario import Scenario
 
@@ -47,7 +47,7 @@ class Sequencer:
 def run_closed_loop(scenario: Scenario, plant: Plant, controller: Controller, progress: bool = False) -> dict:
     """Simulate a closed-loop scenario; logs every control period. progress:
     a progress bar on stderr (svsdp.progress) when the run takes over a second."""
-    from .progress import progress as progress_bar
+    from ..progress import progress as progress_bar
 
     period = scenario.control_period_s
     substeps = int(round(period / plant.dt_s))
@@ -101,7 +101,7 @@ MOVING_STATES = (STATES.index("TRACKING"), STATES.index("HOLD"))
 def summary(scenario: Scenario, result: dict) -> dict:
     """Closed-loop figures; errors over the enabled states, pressures while a
     move runs (the trajectory's velocity reference is not zero)."""
-    from .simulate import summary as open_loop_summary
+    from .open_loop import summary as open_loop_summary
 
     info = open_loop_summary(scenario, result)
     log, ctrl = result["log"], result["controller"]
@@ -196,7 +196,7 @@ def run_level_only(scenario: Scenario, plant: Plant, controller: Controller) -> 
 
 def level_summary(scenario: Scenario, result: dict, pset_Pa: float) -> dict:
     """fig. 7 figures: the lower chamber pressure once pset was first reached."""
-    from .simulate import summary as open_loop_summary
+    from .open_loop import summary as open_loop_summary
 
     info = open_loop_summary(scenario, result)
     log, ctrl = result["log"], result["controller"]

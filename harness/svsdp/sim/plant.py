@@ -6,9 +6,9 @@ import pathlib
 
 import numpy as np
 
-from . import config
+from .. import config
 from .cstruct import dtype_of
-from ._plant_cffi import ffi, lib
+from .._plant_cffi import ffi, lib
 
 ERRORS = {
     lib.SVSDP_PLANT_E_NULL: "null pointer",

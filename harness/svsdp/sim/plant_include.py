@@ -10,10 +10,10 @@ further fragments. Its quantities replace the base's nodes whole (value,
 unit, status, ref and note), in the order listed, later ones winning; a
 fragment key that is not a quantity of the base is an error (a misspelt key
 would otherwise be silently ignored), and so is an include cycle. The merged
-document is what svsdp.plant.load_params checks against the parameter table.
+document is what svsdp.sim.plant.load_params checks against the parameter table.
 
 merged_document(path) is a drop-in for config.load_yaml(path) in
-svsdp.plant.load_params (a file without `include:` reads the same).
+svsdp.sim.plant.load_params (a file without `include:` reads the same).
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ import pathlib
 
 import yaml
 
-from . import config
+from .. import config
 
 INCLUDE_KEY = "include"
 
@@ -72,7 +72,7 @@ def merge(base: dict, fragment: dict, fragment_file) -> dict:
 
 
 def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict:
-    """svsdp.plant.load_params for a plant YAML with includes, until
+    """svsdp.sim.plant.load_params for a plant YAML with includes, until
     plant.load_params reads through merged_document itself: the merged
     document goes through plant.load_params (the parameter-table check) from a
     temporary file, and its errors name the including file."""

@@ -5,8 +5,9 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 
-from . import controller as controller_mod
-from . import paths, scenario as scenario_mod
+from .. import paths
+from ..control import controller as controller_mod
+from . import scenario as scenario_mod
 from .plant import Plant, load_params
 
 
@@ -30,8 +31,8 @@ def run_scenario(name_or_path: str, overrides: dict | None = None, plant_yaml=No
     progress bar on stderr for a closed-loop run over a second. drive: the
     SvSDP, or the valve-controlled baseline (closed-loop scenarios only)."""
     from .closed_loop import level_summary, run_closed_loop, run_level_only, summary as closed_summary
-    from .config import ConfigError
-    from .simulate import run_open_loop, summary as open_summary
+    from ..config import ConfigError
+    from .open_loop import run_open_loop, summary as open_summary
 
     overrides = overrides or {}
     unknown = set(overrides) - {"plant", "controller", "scenario", "vcd"}

@@ -6,8 +6,8 @@ import pathlib
 
 import numpy as np
 
-from . import config
-from . import controller as controller_names
+from .. import config
+from ..control import controller as controller_names
 
 # input name -> (unit, field of svsdp_plant_inputs_t)
 INPUTS = {

@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 
-from . import config
-from . import lib as libmod
-from ._plant_cffi import ffi, lib
+from .. import config
+from ..control import lib as libmod
+from .._plant_cffi import ffi, lib
 from .closed_loop import Sequencer
-from .controller import STATES
+from ..control.controller import STATES
 from .cstruct import dtype_of
 from .plant import Plant, PlantError
 from .scenario import Scenario
@@ -40,7 +40,7 @@ def param_table() -> list[dict]:
 
 
 def default_path() -> pathlib.Path:
-    from .paths import config_dir
+    from ..paths import config_dir
     return config_dir() / "vcd.yaml"
 
 
@@ -300,8 +300,8 @@ def run_vcd(scenario: Scenario, plant_params: dict, vcd_values: dict, trajectory
 
 def summary(scenario: Scenario, result: dict) -> dict:
     """The closed-loop summary keys of the SvSDP runs that a VCD has, with
-    the energy keys (svsdp.energy) from the supply power."""
-    from . import energy
+    the energy keys (svsdp.energy.metrics) from the supply power."""
+    from ..energy import metrics as energy
 
     t, x = result["t_s"], result["x_m"]
     wall = result["wall_time_s"]

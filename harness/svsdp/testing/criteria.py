@@ -3,12 +3,12 @@
 (decoupling method 1: valves only bleed), loop margins (table II), load
 hold (section 9: drift, pressures, power).
 
-    from svsdp.criteria import assert_tracking_error, assert_pressure_floor
+    from svsdp.testing.criteria import assert_tracking_error, assert_pressure_floor
     run = svsdp_run("fig9-tracking")
     assert_tracking_error(run, 0.5e-3)
     assert_pressure_floor(run, 25e5, settle_s=0.5, move_floor_Pa=5e5)
 
-A source is a closed-loop run: an svsdp.run.Run, its `result` dict, the
+A source is a closed-loop run: an svsdp.sim.run.Run, its `result` dict, the
 telemetry of a running svsdp-runtime (`RuntimeClient.take_telemetry()`, a
 list of Telemetry samples) or a mapping of equally long arrays named as the
 logs name them (t_s, x_m, x_ref_m, v_ref_mps, pA_Pa, pB_Pa, state,
@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .scenario import STATE_NAMES
+from ..sim.scenario import STATE_NAMES
 
 ENABLED_STATES = ("READY", "TRACKING", "HOLD")
 MOTION_MARGINS = (45.0, 6.0)                 # phase margin [deg], gain margin [dB]
@@ -347,7 +347,7 @@ def assert_margins(source, *, motion=MOTION_MARGINS, level=LEVEL_MARGINS,
                    positions_m=None, delay_s: float | None = None, direction: int = 1,
                    require_stable: bool = True) -> dict:
     """Phase and gain margins of the motion and the level loop (the
-    `svsdp analyze margins` table, svsdp.loops.margin_table) at or above
+    `svsdp analyze margins` table, svsdp.analysis.loops.margin_table) at or above
     motion = (deg, dB) at each of motion_pressures_Pa and level = (deg, dB)
     at each of level_pressures_Pa, at every position, and the closed loops
     stable (require_stable). A loop given as None is not checked.
@@ -358,13 +358,13 @@ def assert_margins(source, *, motion=MOTION_MARGINS, level=LEVEL_MARGINS,
     Returns the table."""
     table = source if isinstance(source, Mapping) and "loops" in source else None
     if table is None:
-        from . import loops
+        from ..analysis import loops
 
         if isinstance(source, tuple) and len(source) == 2:
             plant, ctrl = source
         elif hasattr(source, "plant_params") and hasattr(source, "controller_values"):
-            from .controller import Controller
-            from .plant import Plant
+            from ..control.controller import Controller
+            from ..sim.plant import Plant
 
             if source.controller_values is None:
                 raise ValueError("assert_margins: an open-loop run has no controller")
@@ -423,7 +423,7 @@ def assert_margins(source, *, motion=MOTION_MARGINS, level=LEVEL_MARGINS,
 
 def assert_load_held(run, *, max_drift_m: float = 0.1e-3, pressure_band_Pa: float = 2.0e5,
                      max_power_W: float | None = None) -> Worst:
-    """A simulated run (svsdp.run.Run) with a HOLD held its load: the
+    """A simulated run (svsdp.sim.run.Run) with a HOLD held its load: the
     position changed by at most max_drift_m over the hold window (hold
     request to resume request), both chamber pressures stayed within
     pressure_band_Pa (max - min) while the load-hold valves held (the whole

@@ -1,7 +1,7 @@
 """pytest plugin: acceptance tests of your own cylinder on the svsdp stack.
 
 Loaded through the `pytest11` entry point of the svsdp package (or with
-`pytest -p svsdp.pytest_plugin`). Options (also as ini keys in pytest.ini /
+`pytest -p svsdp.testing.pytest_plugin`). Options (also as ini keys in pytest.ini /
 [tool.pytest.ini_options], relative paths against the ini file's folder):
 
     --svsdp-plant FILE           plant YAML (default configs/plant.yaml)          ini: svsdp_plant
@@ -16,13 +16,13 @@ Loaded through the `pytest11` entry point of the svsdp package (or with
 Fixtures:
 
     svsdp_config      session: the resolved options (SvsdpConfig)
-    svsdp_plant       a configured svsdp.plant.Plant (fresh per test)
-    svsdp_controller  an svsdp.controller.Controller designed for it (fresh per test)
-    svsdp_run         session: svsdp_run(scenario, set=[...], real="double") -> svsdp.run.Run
-    svsdp_runtime     svsdp_runtime(io="sim" | "slcan", ...) -> svsdp.testing.RuntimeHandle,
+    svsdp_plant       a configured svsdp.sim.plant.Plant (fresh per test)
+    svsdp_controller  an svsdp.control.controller.Controller designed for it (fresh per test)
+    svsdp_run         session: svsdp_run(scenario, set=[...], real="double") -> svsdp.sim.run.Run
+    svsdp_runtime     svsdp_runtime(io="sim" | "slcan", ...) -> svsdp.testing.runtime.RuntimeHandle,
                       each stopped at the end of the test
 
-Criteria to assert with: svsdp.criteria.
+Criteria to assert with: svsdp.testing.criteria.
 """
 from __future__ import annotations
 
@@ -32,8 +32,8 @@ import pathlib
 
 import pytest
 
-from . import paths
-from .config import ConfigError, parse_overrides
+from .. import paths
+from ..config import ConfigError, parse_overrides
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,7 +58,7 @@ class SvsdpConfig:
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    group = parser.getgroup("svsdp", "svsdp cylinder drive (svsdp.pytest_plugin)")
+    group = parser.getgroup("svsdp", "svsdp cylinder drive (svsdp.testing.pytest_plugin)")
     group.addoption("--svsdp-plant", metavar="FILE", help="plant YAML of the fixtures (default configs/plant.yaml)")
     group.addoption("--svsdp-controller", metavar="FILE",
                     help="controller YAML of the fixtures (default configs/controller.yaml)")
@@ -146,42 +146,42 @@ def svsdp_config(pytestconfig: pytest.Config) -> SvsdpConfig:
 @pytest.fixture(scope="session")
 def svsdp_plant_params(svsdp_config: SvsdpConfig) -> dict:
     """The plant parameters with the plant --svsdp-set overrides."""
-    from .plant import load_params
+    from ..sim.plant import load_params
     return load_params(svsdp_config.plant_yaml, svsdp_config.overrides.get("plant"))
 
 
 @pytest.fixture(scope="session")
 def svsdp_controller_values(svsdp_config: SvsdpConfig) -> dict:
     """The controller configuration with the controller --svsdp-set overrides."""
-    from .controller import load_config
+    from ..control.controller import load_config
     return load_config(svsdp_config.controller_yaml, svsdp_config.overrides.get("controller"))
 
 
 @pytest.fixture
 def svsdp_plant(svsdp_config: SvsdpConfig, svsdp_plant_params: dict):
-    """A configured svsdp.plant.Plant at rest (a fresh one per test)."""
-    from .plant import Plant
+    """A configured svsdp.sim.plant.Plant at rest (a fresh one per test)."""
+    from ..sim.plant import Plant
     return Plant(dict(svsdp_plant_params), source=str(svsdp_config.plant_yaml))
 
 
 @pytest.fixture
 def svsdp_controller(svsdp_plant_params: dict, svsdp_controller_values: dict):
-    """svsdp.controller.Controller (double build) designed for the configured
+    """svsdp.control.controller.Controller (double build) designed for the configured
     plant (a fresh one per test)."""
-    from .controller import Controller
+    from ..control.controller import Controller
     return Controller(svsdp_plant_params, svsdp_controller_values)
 
 
 @pytest.fixture(scope="session")
 def svsdp_run(svsdp_config: SvsdpConfig):
     """A factory: svsdp_run(scenario, set=None, real="double", plant=None,
-    controller=None) -> svsdp.run.Run.
+    controller=None) -> svsdp.sim.run.Run.
 
     scenario: a name of configs/scenarios or a YAML path; set: DOC.KEY=VALUE
     items (a list, or one string) applied after the global --svsdp-set;
     plant / controller: YAML files instead of the configured ones. Each call
     simulates anew (session scoped, so a module fixture may keep a run)."""
-    from .run import run_scenario
+    from ..sim.run import run_scenario
 
     def run(scenario: str, set=None, real: str = "double", plant=None, controller=None):  # noqa: A002
         return run_scenario(str(scenario), svsdp_config.overrides_with(set),
@@ -193,19 +193,19 @@ def svsdp_run(svsdp_config: SvsdpConfig):
 
 @pytest.fixture
 def svsdp_runtime(svsdp_config: SvsdpConfig, tmp_path: pathlib.Path):
-    """A factory: svsdp_runtime(io="sim", **options) -> svsdp.testing.RuntimeHandle
+    """A factory: svsdp_runtime(io="sim", **options) -> svsdp.testing.runtime.RuntimeHandle
     with .client (svsdp.dds_client.RuntimeClient), .process, .stop(),
     .summary() (after stop); also a context manager.
 
     io: "sim" or "slcan" (the deterministic rig on the other end of a pty:
-    .rig, svsdp.rig.Rig, with the plant and fault injection). The runtime
+    .rig, svsdp.io.rig.Rig, with the plant and fault injection). The runtime
     runs with --svsdp-runtime-config, the configured plant and controller
     (plant and controller --svsdp-set overrides applied), DDS on a domain of
     this test's own, until stopped (duration_s=0.0) and without the built-in
-    program (autostart=False). Other options: see svsdp.testing.start_runtime
+    program (autostart=False). Other options: see svsdp.testing.runtime.start_runtime
     (edits, set, initial, args, ready, timeout_s, silent). Whatever is still
     running at the end of the test is killed."""
-    from .testing import start_runtime
+    from .runtime import start_runtime
 
     handles = []
 

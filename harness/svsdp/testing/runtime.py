@@ -1,6 +1,6 @@
 """Running build/bin/svsdp-runtime in a test: its configuration, the process,
 a DDS client, and for SLCAN the drive and sensors on the other end of the
-bus. The pytest plugin (svsdp.pytest_plugin, fixture `svsdp_runtime`) is a
+bus. The pytest plugin (svsdp.testing.pytest_plugin, fixture `svsdp_runtime`) is a
 thin layer over this; it works without pytest as well:
 
     with start_runtime(tmp_dir, io="sim") as rt:
@@ -23,7 +23,7 @@ from typing import Any, Callable
 
 import yaml
 
-from . import config, paths
+from .. import config, paths
 
 # the CPU of the runtime's cycle and the SLCAN rig in the end-to-end tests
 RIG_CPU = (os.cpu_count() or 1) - 1
@@ -146,7 +146,7 @@ class RuntimeHandle:
     """A started svsdp-runtime: .process (Popen; stdout/stderr go to files in
     the test's folder), .client (svsdp.dds_client.RuntimeClient on the
     runtime's domain), .config_path, .summary_path, .domain_id, .io; for
-    SLCAN also .rig (svsdp.rig.Rig: the plant on the far end of the bus,
+    SLCAN also .rig (svsdp.io.rig.Rig: the plant on the far end of the bus,
     report() gives its state, inject() its faults).
     stop() ends it as SIGINT/SIGTERM would; summary() is its --summary JSON;
     close() (also on leaving a `with`) ends everything it started."""
@@ -243,7 +243,7 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
     and for SLCAN also > 100 frames received).
 
     io: "sim" (the runtime simulates the plant) or "slcan": the deterministic
-    rig (svsdp.rig.Rig) plays drive, valves and sensors with the configured
+    rig (svsdp.io.rig.Rig) plays drive, valves and sensors with the configured
     plant from `initial` (x_m, pA_Pa, pB_Pa; default the config's
     sim.initial), lock-stepped with the runtime's frames, on a pty the
     runtime opens (--io slcan:PTY), with io.input_timeout_periods =
@@ -256,7 +256,7 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
     edits = dict(edits or {})
     slcan = io == "slcan"
     if slcan and not any(k in (("realtime", "cpu"), "realtime.cpu") for k in edits):
-        edits["realtime.cpu"] = RIG_CPU  # the rig shares the cycle's CPU (svsdp.rig.Rig)
+        edits["realtime.cpu"] = RIG_CPU  # the rig shares the cycle's CPU (svsdp.io.rig.Rig)
     if slcan and not any(k in (("io", "input_timeout_periods"), "io.input_timeout_periods") for k in edits):
         edits["io.input_timeout_periods"] = SLCAN_INPUT_TIMEOUT_PERIODS
     cfg = write_runtime_config(directory, base=base_config, plant_yaml=plant_yaml, controller_yaml=controller_yaml,
@@ -270,7 +270,7 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
     started: list = []
     try:
         if slcan:
-            from .rig import Rig
+            from ..io.rig import Rig
 
             cpu = int(quantity_value(doc["realtime"]["cpu"]))
             rig = Rig(cfg, initial=initial, silent=silent, cpu=cpu if cpu >= 0 else None)
@@ -284,7 +284,7 @@ def start_runtime(directory: str | os.PathLike, io: str = "sim", *, binary: str 
         for thing in reversed(started):
             thing.close()
         raise
-    from .dds_client import RuntimeClient
+    from ..dds_client import RuntimeClient
 
     try:
         client = RuntimeClient(domain_id, dds_config or paths.dds_client_config(doc["dds"], cfg))
