@@ -8,7 +8,7 @@ import sys
 import tempfile
 
 
-from svsdp.run import run_scenario
+from svsdp.sim.run import run_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REPLAY = ROOT / "build" / "bench" / "controller_replay"
@@ -17,7 +17,7 @@ REPLAY = ROOT / "build" / "bench" / "controller_replay"
 def record_inputs(tmp: pathlib.Path):
     """Run fig. 9 once and store what svsdp_controller_step saw each cycle."""
     run = run_scenario("fig9-tracking")
-    from svsdp import controller as cm
+    from svsdp.control import controller as cm
     ctrl = cm.Controller(run.plant_params, run.controller_values)
     ffi = ctrl.ffi
     log, period = run.result["log"], run.scenario.control_period_s

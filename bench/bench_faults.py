@@ -28,7 +28,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "harness"))
 
-from svsdp.testing import start_runtime  # noqa: E402
+from svsdp.testing.runtime import start_runtime  # noqa: E402
 
 TRIALS = int(os.environ.get("BENCH_TRIALS", "20"))
 FALSE_FAULTS_MAX = 5 * TRIALS    # a machine this noisy tells nothing more: report what was measured

@@ -9,9 +9,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import reference_plant  # noqa: E402
-from svsdp import scenario  # noqa: E402
-from svsdp.plant import Plant  # noqa: E402
-from svsdp.simulate import run_open_loop  # noqa: E402
+from svsdp.sim import scenario  # noqa: E402
+from svsdp.sim.plant import Plant  # noqa: E402
+from svsdp.sim.open_loop import run_open_loop  # noqa: E402
 
 SCENARIO = ROOT / "configs" / "scenarios" / "fig3-open-loop.yaml"
 PLANT = ROOT / "configs" / "plant.yaml"
@@ -49,7 +49,7 @@ def main():
 
     # the load-hold valves cost two line-node solves per derivative evaluation
     import copy
-    from svsdp.plant import load_params
+    from svsdp.sim.plant import load_params
     print("  with load-hold valves (same rollout, baseline: concept none above):")
     for concept in ("pocv", "pvlh"):
         hold = Plant(load_params(PLANT, {"load_hold.concept": concept}))

@@ -14,27 +14,27 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 @pytest.fixture(scope="session")
 def plant_params():
-    from svsdp.plant import load_params
+    from svsdp.sim.plant import load_params
     return load_params(PLANT_YAML)
 
 
 @pytest.fixture
 def plant(plant_params):
-    from svsdp.plant import Plant
+    from svsdp.sim.plant import Plant
     return Plant(plant_params)
 
 
 @pytest.fixture(scope="session")
 def fig3():
-    from svsdp import scenario
+    from svsdp.sim import scenario
     return scenario.load(FIG3_YAML)
 
 
 @pytest.fixture(scope="session")
 def fig3_every_step(plant_params, fig3):
     """fig. 3 run at the configured step, outputs after every step."""
-    from svsdp.plant import Plant
-    from svsdp.simulate import plant_inputs
+    from svsdp.sim.plant import Plant
+    from svsdp.sim.open_loop import plant_inputs
     plant = Plant(plant_params)
     plant.reset(fig3.x0_m, fig3.pA0_Pa, fig3.pB0_Pa)
     inputs = plant_inputs(fig3, plant.dt_s)

@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from svsdp.can_bench import CanBench, open_pty_pair
+from svsdp.io.can_bench import CanBench, open_pty_pair
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DBC = ROOT / "configs" / "svsdp.dbc"
@@ -275,7 +275,7 @@ def test_bench_frames_follow_the_dbc(link):
 
 
 class RecordingPlant:
-    """Stands in for svsdp.plant.Plant: records advance() calls."""
+    """Stands in for svsdp.sim.plant.Plant: records advance() calls."""
 
     def __init__(self):
         self.calls = []
@@ -318,8 +318,8 @@ def test_bench_passes_the_hold_valve_commands_to_the_plant(link):
 
 def test_bench_advances_a_real_pvlh_plant_with_the_hold_commands():
     """CanBench.advance hands the load-hold valve commands to a real
-    svsdp.plant.Plant with PVLH valves: its valve openings follow them."""
-    plant_mod = pytest.importorskip("svsdp.plant")
+    svsdp.sim.plant.Plant with PVLH valves: its valve openings follow them."""
+    plant_mod = pytest.importorskip("svsdp.sim.plant")
     params = plant_mod.load_params(ROOT / "configs" / "plant.yaml")
     params[plant_mod.CONCEPT_KEY] = "pvlh"
     out = {}
@@ -340,7 +340,7 @@ def test_bench_advances_a_real_pvlh_plant_with_the_hold_commands():
 
 
 def test_bench_steps_a_real_plant(link):
-    plant_mod = pytest.importorskip("svsdp.plant")
+    plant_mod = pytest.importorskip("svsdp.sim.plant")
     plant = plant_mod.Plant.from_yaml(ROOT / "configs" / "plant.yaml")
     plant.reset(0.2, 30e5, 30e5)
     fd = os.open(link.runtime_path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)

@@ -1,12 +1,12 @@
 """The closed loop meets the paper: fig. 9 tracking and fig. 7 level control.
 
-On the svsdp pytest plugin (svsdp.pytest_plugin: `svsdp_run` applies
+On the svsdp pytest plugin (svsdp.testing.pytest_plugin: `svsdp_run` applies
 --svsdp-plant, --svsdp-controller and --svsdp-set) and its criteria."""
 import numpy as np
 import pytest
 
-from svsdp.criteria import (assert_completed, assert_pressure_floor, assert_tracking_error,
-                            assert_valve_flows_nonnegative, move_segments)
+from svsdp.testing.criteria import (assert_completed, assert_pressure_floor, assert_tracking_error,
+                                    assert_valve_flows_nonnegative, move_segments)
 
 
 def check_fig9(run, max_error_m=0.5e-3):

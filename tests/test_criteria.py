@@ -1,4 +1,4 @@
-"""svsdp.criteria on made-up signals: the worst violation's time and value in
+"""svsdp.testing.criteria on made-up signals: the worst violation's time and value in
 the message, the limits inclusive as the acceptance tests had them, NaN a
 failure, moves at the edges of a run, telemetry samples as a source."""
 import dataclasses
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from svsdp.criteria import (Worst, assert_margins, assert_pressure_floor, assert_tracking_error,
-                            assert_valve_flows_nonnegative, move_segments, signals)
+from svsdp.testing.criteria import (Worst, assert_margins, assert_pressure_floor, assert_tracking_error,
+                                    assert_valve_flows_nonnegative, move_segments, signals)
 
 TRACKING, READY, PRESSURIZING = 3, 2, 1
 
@@ -104,7 +104,7 @@ def test_valve_flows():
 
 
 @dataclasses.dataclass
-class Sample:          # the fields of svsdp.dds_types.Telemetry the criteria read
+class Sample:          # the fields of svsdp.io.dds_types.Telemetry the criteria read
     t_s: float
     x_m: float
     x_ref_m: float

@@ -23,7 +23,7 @@ import typing
 
 import pytest
 
-from svsdp import dds_types
+from svsdp.io import dds_types
 from svsdp.dds_client import CommandKind, RuntimeClient
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from svsdp import energy
-from svsdp.controller import HOLD_PHASES, STATES
-from svsdp.criteria import assert_load_held, assert_tracking_error
+from svsdp.energy import metrics as energy
+from svsdp.control.controller import HOLD_PHASES, STATES
+from svsdp.testing.criteria import assert_load_held, assert_tracking_error
 
 HELD = HOLD_PHASES.index("HELD")
 ENABLED = [STATES.index(s) for s in ("READY", "TRACKING", "HOLD")]
@@ -22,7 +22,7 @@ ENABLED = [STATES.index(s) for s in ("READY", "TRACKING", "HOLD")]
 @pytest.fixture(scope="module")
 def runs(svsdp_run):
     """fig10-power with each load-hold concept, fig14-load-hold, and the VCD."""
-    from svsdp.run import run_scenario
+    from svsdp.sim.run import run_scenario
     out = {c: svsdp_run("fig10-power", set=[f"plant.load_hold.concept={c}"]) for c in ("none", "pocv", "pvlh")}
     out["fig14"] = svsdp_run("fig14-load-hold")
     out["vcd"] = run_scenario("fig10-power", drive="vcd")
@@ -71,7 +71,7 @@ def test_svsdp_uses_clearly_less_energy_than_the_vcd_tracking_comparably(runs):
     svsdp, vcd = runs["none"], runs["vcd"]
     r = vcd.result
     dt = float(r["t_s"][1] - r["t_s"][0])
-    from svsdp import vcd as vcd_mod
+    from svsdp.sim import vcd as vcd_mod
     ps_Pa = vcd_mod.load_values()["supply.pressure"]
     supply_J = float(np.sum(np.maximum(ps_Pa * r["q_supply_m3ps"], 0.0)) * dt)
     assert vcd.summary["energy_in_J"] == pytest.approx(supply_J, rel=0.01)

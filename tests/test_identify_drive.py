@@ -4,7 +4,7 @@ configs/plant.yaml, the reduction to a second-order model, the CLI, MCAP
 input (telemetry, simulator log, the plant simulator end to end) and the
 rejection of bad input with the line or channel at fault.
 
-The test data are generated here, independently of svsdp.identify: the
+The test data are generated here, independently of svsdp.ident.drive: the
 continuous loop wn^2 / (s^2 + 2 zeta wn s + wn^2) with an input delay of
 0.75 ms (1.5 samples) is sampled exactly with scipy's cont2discrete (zoh) at
 dt / 4, where the delay is 6 whole steps, run with dlsim on the held input
@@ -21,7 +21,8 @@ import yaml
 from scipy import optimize, signal
 
 from conftest import PLANT_YAML
-from svsdp import cli_ident, excite, identify
+from svsdp.cli import identify_drive as cli_ident
+from svsdp.ident import drive as identify, excite
 
 _drive = yaml.safe_load(PLANT_YAML.read_text())["drive"]
 WN = float(_drive["natural_frequency"]["value"])       # 753.98 rad/s
@@ -330,8 +331,8 @@ def _telemetry_mcap(path, t, u, y, topic="/svsdp/telemetry", fields=("wm_ref_rad
 
 
 def test_mcap_telemetry_and_simulator_log_give_the_delay_right(tmp_path, prbs_signal):
-    from svsdp import mcap_log
-    from svsdp.plant import INPUT_DTYPE, OUTPUT_DTYPE
+    from svsdp.io import mcap_log
+    from svsdp.sim.plant import INPUT_DTYPE, OUTPUT_DTYPE
 
     t, u, _ = prbs_signal
     t, u = t[:4000], u[:4000]

@@ -10,14 +10,14 @@ import pytest
 import yaml
 from mcap.writer import Writer
 
-from svsdp import identify_plant as ip
-from svsdp import plant_include, scenario
-from svsdp.cli_identify_plant import add_plant_parser, identify_subparsers, register
+from svsdp.ident import plant as ip
+from svsdp.sim import plant_include, scenario
+from svsdp.cli.identify_plant import add_plant_parser, identify_subparsers, register
 from svsdp.cli import main as svsdp_main
 from svsdp.config import ConfigError
-from svsdp.mcap_log import write_run
-from svsdp.plant import Plant, load_params
-from svsdp.simulate import run_open_loop
+from svsdp.io.mcap_log import write_run
+from svsdp.sim.plant import Plant, load_params
+from svsdp.sim.open_loop import run_open_loop
 
 from conftest import CONFIGS, FIG3_YAML, PLANT_YAML
 
@@ -160,7 +160,7 @@ def test_report_contents(identified):
 
 def test_fragment_round_trip(identified, truth, tmp_path):
     """The fragment has plant.yaml's layout; merged into the base it loads
-    with svsdp.plant.load_params and reproduces the recorded run."""
+    with svsdp.sim.plant.load_params and reproduces the recorded run."""
     report, fragment = identified
     doc = yaml.safe_load(fragment.read_text())
     keys = {f"{section}.{name}": node for section, nodes in doc.items() for name, node in nodes.items()}
@@ -287,7 +287,7 @@ def test_cli_convention_with_identify_drive():
         if plant_first:
             register(sub)
             identify_subparsers(sub).add_parser("drive").set_defaults(func="drive")
-        else:   # as cli_ident.register does it
+        else:   # as cli.identify_drive.register does it
             identify = sub.add_parser("identify")
             targets = identify.add_subparsers(dest="target", required=True)
             targets.add_parser("drive").set_defaults(func="drive")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from svsdp.lib import REALS, load
+from svsdp.control.lib import REALS, load
 
 RTOL = {"double": 1e-12, "float": 1e-5}
 

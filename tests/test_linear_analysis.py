@@ -17,19 +17,19 @@ PRESSURES = (4.0e5, 30.0e5, 100.0e5)
 
 @pytest.fixture(scope="module")
 def ctrl(plant_params):
-    from svsdp import controller as cm
+    from svsdp.control import controller as cm
     return cm.Controller(plant_params, cm.load_config(CONFIGS / "controller.yaml"))
 
 
 @pytest.fixture(scope="module")
 def lin_plant(plant_params):
-    from svsdp.plant import Plant
+    from svsdp.sim.plant import Plant
     return Plant(plant_params)
 
 
 @pytest.fixture(scope="module")
 def table(lin_plant, ctrl):
-    from svsdp.loops import margin_table
+    from svsdp.analysis.loops import margin_table
     return margin_table(lin_plant, ctrl, POSITIONS, PRESSURES)
 
 
@@ -42,7 +42,7 @@ def rows(table, loop, p0):
 @pytest.mark.parametrize("direction", [1, -1])
 @pytest.mark.parametrize("x", [0.0, 0.05, 0.35, 0.65, 0.7])
 def test_w1_inverts_the_forward_map(ctrl, x, direction):
-    from svsdp import linear
+    from svsdp.analysis import linear
     geo = linear.geometry(ctrl, x)
     forward = linear.forward_matrix(ctrl, geo, direction)   # [QL, QH, Q0] from [wm, QAV, QBV]
     w1 = linear.w1_matrix(ctrl, geo, direction)             # [wm, QAV, QBV] from [QL, QH]
@@ -52,7 +52,7 @@ def test_w1_inverts_the_forward_map(ctrl, x, direction):
 
 
 def test_w2_gives_load_and_level_pressure(ctrl):
-    from svsdp import linear
+    from svsdp.analysis import linear
     geo = linear.geometry(ctrl, X_MID)
     pA, pB = 41e5, 33e5
     np.testing.assert_allclose(linear.w2_matrix(geo) @ [X_MID, pA, pB],
@@ -63,7 +63,7 @@ def test_w2_gives_load_and_level_pressure(ctrl):
 @pytest.mark.parametrize("x", [0.05, 0.35, 0.65])
 @pytest.mark.parametrize("ql, qh", [(2e-4, 1e-5), (2e-4, -3e-5), (-2e-4, 1e-5), (-1e-4, -2e-5)])
 def test_c_w1_agrees_with_python_w1(ctrl, x, ql, qh):
-    from svsdp import linear
+    from svsdp.analysis import linear
     ffi, lib = ctrl.ffi, ctrl.lib
     dec = ffi.addressof(ctrl.params, "decoupler")
     g, scm, out = ffi.new("svsdp_w2_t *"), ffi.new("svsdp_scm_state_t *"), ffi.new("svsdp_w1_t *")
@@ -87,7 +87,7 @@ def test_motion_controller_model_matches_the_c_block(ctrl):
     block's static-load estimate starts at zero and stays frozen (the
     reference creeps at 1 nm/s): the linear model is the loop around a
     learnt load, and this pL is a step away from it."""
-    from svsdp import linear, loops
+    from svsdp.analysis import linear, loops
     ffi, lib = ctrl.ffi, ctrl.lib
     dt, n, err, pA, pB = 1e-3, 100, 1e-3, 40e5, 30e5
     g, state = ffi.new("svsdp_w2_t *"), ffi.new("svsdp_motion_state_t *")
@@ -109,7 +109,7 @@ def test_motion_controller_model_matches_the_c_block(ctrl):
 
 
 def test_level_controller_model_matches_the_c_block(ctrl):
-    from svsdp import linear, loops
+    from svsdp.analysis import linear, loops
     ffi, lib = ctrl.ffi, ctrl.lib
     dt, n = 1e-3, 400
     g, state = ffi.new("svsdp_w2_t *"), ffi.new("svsdp_level_state_t *")
@@ -134,7 +134,7 @@ def test_level_controller_model_matches_the_c_block(ctrl):
 
 @pytest.fixture(scope="module")
 def rga(lin_plant, ctrl):
-    from svsdp.linear import rga_sweep
+    from svsdp.analysis.linear import rga_sweep
     return rga_sweep(lin_plant, ctrl, X_MID, P_MID, np.logspace(0, 3, 301))
 
 
@@ -144,7 +144,7 @@ def band(rga, key, lo=1.0, hi=100.0, which="rga_number"):
 
 
 def test_rga_of_a_triangular_matrix_is_identity():
-    from svsdp.linear import rga, rga_number
+    from svsdp.analysis.linear import rga, rga_number
     g = np.array([[2.0 + 1j, 0.0], [5.0, -3.0j]])
     np.testing.assert_allclose(rga(g), np.eye(2), atol=1e-15)
     assert rga_number(np.array([[1.0, 1.0], [-1.0, 1.0]])) == pytest.approx(2.0)
@@ -196,7 +196,7 @@ def test_margins_json_round_trip(table):
 @pytest.mark.parametrize("x, p0", [(0.05, 30e5), (0.35, 4e5), (0.65, 100e5)])
 def test_exported_transfer_function_is_the_loop(lin_plant, ctrl, loop, x, p0):
     """num/den reproduce the state-space loop's frequency response."""
-    from svsdp import loops
+    from svsdp.analysis import loops
     row = loops.loop_report(lin_plant, ctrl, x, p0, loop)
     sys = loops.open_loop(lin_plant, ctrl, x, p0, loop)
     w = np.logspace(-1, 3.5, 200)
@@ -206,7 +206,7 @@ def test_exported_transfer_function_is_the_loop(lin_plant, ctrl, loop, x, p0):
 
 def test_margins_see_the_delay(lin_plant, ctrl):
     """Phase margin falls by about wc * delay when the 1 ms delay is added."""
-    from svsdp import loops
+    from svsdp.analysis import loops
     with_delay = loops.loop_report(lin_plant, ctrl, X_MID, P_MID, "level")
     without = loops.loop_report(lin_plant, ctrl, X_MID, P_MID, "level", delay_s=0.0)
     drop = without["pm_deg"] - with_delay["pm_deg"]

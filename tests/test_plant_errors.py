@@ -6,9 +6,9 @@ import pytest
 import yaml
 
 from conftest import FIG3_YAML, PLANT_YAML
-from svsdp import scenario
+from svsdp.sim import scenario
 from svsdp.config import ConfigError
-from svsdp.plant import Plant, load_params, param_table
+from svsdp.sim.plant import Plant, load_params, param_table
 from svsdp._plant_cffi import lib
 
 ROWS = param_table()

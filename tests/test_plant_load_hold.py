@@ -12,8 +12,8 @@ import pytest
 
 from conftest import PLANT_YAML
 from svsdp._plant_cffi import lib
-from svsdp.plant import INPUT_DTYPE, Plant, load_params
-from svsdp.simulate import plant_inputs
+from svsdp.sim.plant import INPUT_DTYPE, Plant, load_params
+from svsdp.sim.open_loop import plant_inputs
 
 LOAD_N = 20e3
 

@@ -4,8 +4,8 @@ import pytest
 
 import reference_plant
 from conftest import FIG3_YAML, PLANT_YAML
-from svsdp.plant import Plant
-from svsdp.simulate import run_open_loop
+from svsdp.sim.plant import Plant
+from svsdp.sim.open_loop import run_open_loop
 
 SIGNALS = (("pA_Pa", "pA"), ("pB_Pa", "pB"), ("x_m", "x"))
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from svsdp.plant import hydraulic_natural_frequency_Hz
+from svsdp.sim.plant import hydraulic_natural_frequency_Hz
 
 
 def _run_constant(plant, wm_ref, valve_a, valve_b, seconds, load=0.0):

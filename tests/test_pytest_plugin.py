@@ -1,6 +1,6 @@
-"""The pytest plugin (svsdp.pytest_plugin) as a user meets it: pytester runs
+"""The pytest plugin (svsdp.testing.pytest_plugin) as a user meets it: pytester runs
 a small test file of a user's own that uses the fixtures and the criteria
-(svsdp.criteria); a failing criterion reports the time and the value of the
+(svsdp.testing.criteria); a failing criterion reports the time and the value of the
 worst violation; --svsdp-set and --svsdp-plant reach the fixtures and the
 runs; the runtime fixture starts svsdp-runtime (sim and SLCAN) with a DDS
 client."""
@@ -14,22 +14,22 @@ import pytest
 # pytester's in-process runs drop the modules a run imported when it ends;
 # python-control, cyclonedds and python-can imported anew in a later run do
 # not work with what stays loaded, so they are imported here, once
-import svsdp.can_bench  # noqa: F401
+import svsdp.io.can_bench  # noqa: F401
 import svsdp.dds_client  # noqa: F401
-import svsdp.loops  # noqa: F401
-import svsdp.run  # noqa: F401
-import svsdp.testing  # noqa: F401
+import svsdp.analysis.loops  # noqa: F401
+import svsdp.sim.run  # noqa: F401
+import svsdp.testing.runtime  # noqa: F401
 from conftest import CONFIGS
 
 pytest_plugins = ["pytester"]
 
 
 def plugin_args():
-    """-p svsdp.pytest_plugin unless an entry point loads it already (a
+    """-p svsdp.testing.pytest_plugin unless an entry point loads it already (a
     second registration under another name is an error)."""
-    installed = any(ep.value.strip() == "svsdp.pytest_plugin"
+    installed = any(ep.value.strip() == "svsdp.testing.pytest_plugin"
                     for ep in importlib.metadata.entry_points(group="pytest11"))
-    return [] if installed else ["-p", "svsdp.pytest_plugin"]
+    return [] if installed else ["-p", "svsdp.testing.pytest_plugin"]
 
 
 def run_user_tests(pytester, source, *args):
@@ -39,8 +39,8 @@ def run_user_tests(pytester, source, *args):
 
 # the README's example, as a user writes it
 README_EXAMPLE = """
-from svsdp.criteria import (assert_margins, assert_pressure_floor, assert_tracking_error,
-                            assert_valve_flows_nonnegative)
+from svsdp.testing.criteria import (assert_margins, assert_pressure_floor, assert_tracking_error,
+                                    assert_valve_flows_nonnegative)
 
 
 def test_fig9_with_friction_underestimated(svsdp_run):
@@ -60,9 +60,9 @@ def test_readme_example_passes(pytester):
 
 def test_plant_controller_and_run_fixtures(pytester):
     result = run_user_tests(pytester, """
-        from svsdp.controller import Controller
-        from svsdp.plant import Plant
-        from svsdp.run import Run
+        from svsdp.control.controller import Controller
+        from svsdp.sim.plant import Plant
+        from svsdp.sim.run import Run
 
 
         def test_plant(svsdp_plant):
@@ -88,7 +88,7 @@ def test_plant_controller_and_run_fixtures(pytester):
 
 FAILING = """
 import pytest
-from svsdp.criteria import assert_margins, assert_pressure_floor, assert_tracking_error
+from svsdp.testing.criteria import assert_margins, assert_pressure_floor, assert_tracking_error
 
 
 @pytest.fixture(scope="module")
@@ -191,7 +191,7 @@ def test_a_key_the_config_does_not_have_fails_the_test(pytester):
 # ---- the runtime -----------------------------------------------------------------
 
 RUNTIME_SIM = """
-from svsdp.criteria import assert_tracking_error
+from svsdp.testing.criteria import assert_tracking_error
 
 
 def test_sim(svsdp_runtime):

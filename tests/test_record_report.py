@@ -15,8 +15,9 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from runtime_util import CONFIGS, ROOT, domain_id, start_runtime, summary, write_config
-from svsdp import record, report
-from svsdp.dds_types import Command, Setpoint, Status, Telemetry
+from svsdp.analysis import report
+from svsdp.io import record
+from svsdp.io.dds_types import Command, Setpoint, Status, Telemetry
 
 RUN_S = 3.5          # the run stops while TRACKING the move (the stop ramp matters)
 PERIOD_S = 1e-3
@@ -244,8 +245,8 @@ def test_bad_input_names_the_missing_channels(tmp_path):
 
 
 def test_report_of_a_simulate_log_matches_the_harness_summary(tmp_path):
-    from svsdp.mcap_log import write_run
-    from svsdp.run import run_scenario
+    from svsdp.io.mcap_log import write_run
+    from svsdp.sim.run import run_scenario
 
     run = run_scenario("fig9-tracking")
     path = tmp_path / "fig9.mcap"
@@ -267,7 +268,7 @@ def test_can_frames_over_a_pty(tmp_path):
     import can
     import cantools
 
-    from svsdp.can_bench import DEFAULT_DBC, open_pty_pair
+    from svsdp.io.can_bench import DEFAULT_DBC, open_pty_pair
 
     db = cantools.database.load_file(str(DEFAULT_DBC))
     out = tmp_path / "can.mcap"

@@ -1,7 +1,7 @@
 """End to end over SLCAN: svsdp-runtime (--io slcan:PTY) against the
 deterministic rig (build/tests/slcan_rig: the plant one control period per
 DriveCommand frame, lock-step, so no Python clock races the runtime's),
-commands over DDS. The input timeout is svsdp.testing's
+commands over DDS. The input timeout is svsdp.testing.runtime's
 SLCAN_INPUT_TIMEOUT_PERIODS (a pty's kernel worker thread can delay a frame
 by a few ms on a shared machine; the reactions are checked against it).
 
@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-from svsdp.testing import SLCAN_INPUT_TIMEOUT_PERIODS as TIMEOUT_PERIODS, start_runtime
+from svsdp.testing.runtime import SLCAN_INPUT_TIMEOUT_PERIODS as TIMEOUT_PERIODS, start_runtime
 
 PERIOD_S = 1e-3
 SAFE_A = SAFE_B = 0.0        # configs/controller.yaml supervisor.safe_valve_*_cmd

@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from svsdp import config
-from svsdp import controller as cm
-from svsdp.lib import REALS
-from svsdp.plant import Plant, load_params
-from svsdp.run import run_scenario
+from svsdp.control import controller as cm
+from svsdp.control.lib import REALS
+from svsdp.sim.plant import Plant, load_params
+from svsdp.sim.run import run_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLANT_YAML = ROOT / "configs" / "plant.yaml"

@@ -14,9 +14,9 @@ import types
 import numpy as np
 import pytest
 
-from svsdp import controller as cm
-from svsdp.lib import REALS
-from svsdp.plant import load_params
+from svsdp.control import controller as cm
+from svsdp.control.lib import REALS
+from svsdp.sim.plant import load_params
 from synthetic import QUIET_MONITORS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

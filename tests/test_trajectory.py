@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from svsdp.lib import REALS, load
+from svsdp.control.lib import REALS, load
 
 # fig. 9 of the paper: v_max 0.125 m/s, a_max 0.5 m/s^2; the jerk is ours.
 FIG9 = dict(v_max_mps=0.125, a_max_mps2=0.5, j_max_mps3=5.0, x_min_m=0.0, x_max_m=0.7)

@@ -1,4 +1,4 @@
-"""The valve-controlled drive baseline (svsdp_vcd.h, svsdp.vcd): parameter
+"""The valve-controlled drive baseline (svsdp_vcd.h, svsdp.sim.vcd): parameter
 checks, volume and power balances recomputed here from the outputs, step
 halving, direction, input rejection, and the closed loop on fig9-tracking
 under the paper's 20 kN load (fig. 10)."""
@@ -8,9 +8,11 @@ import pathlib
 import numpy as np
 import pytest
 
-from svsdp import config, controller, scenario, vcd
+from svsdp import config
+from svsdp.control import controller
+from svsdp.sim import scenario, vcd
 from svsdp._plant_cffi import ffi, lib
-from svsdp.cstruct import to_record
+from svsdp.sim.cstruct import to_record
 
 CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"
 FIG9 = CONFIGS / "scenarios" / "fig9-tracking.yaml"
