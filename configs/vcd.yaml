@@ -2,7 +2,7 @@
 # supply and a critically centred proportional 4/3 valve with its own
 # position controller, on the SvSDP cylinder and load (the cylinder, fluid
 # and mechanics are configs/plant.yaml; harness/plant/include/svsdp_vcd.h has
-# the equations, harness/svsdp/vcd.py the controller).
+# the equations, harness/svsdp/sim/vcd.py the controller).
 #
 # Every entry: value, unit (SI, checked against the VCD's parameter table),
 # status, ref, note; statuses as in configs/plant.yaml. Nothing here is
@@ -27,6 +27,6 @@ integration:
   step: {value: 2.5e-4, unit: s, status: design, ref: D, note: "RK4, stable to about 600 us here (fastest modes: friction at standstill 4600 1/s, laminar edge 3700 1/s); see harness/plant/src/vcd.cpp"}
 
 controller:
-  crossover_ratio: {value: 0.1, unit: "1", status: design, ref: D, note: "position gain Kx = ratio * min(valve bandwidth, lowest hydraulic natural frequency over the stroke) = 0.1 * 104 rad/s = 10.4 1/s; a limit cycle starts at 0.21 on fig9-tracking at 20 kN (gain margin 2); see harness/svsdp/vcd.py"}
+  crossover_ratio: {value: 0.1, unit: "1", status: design, ref: D, note: "position gain Kx = ratio * min(valve bandwidth, lowest hydraulic natural frequency over the stroke) = 0.1 * 104 rad/s = 10.4 1/s; a limit cycle starts at 0.21 on fig9-tracking at 20 kN (gain margin 2); see harness/svsdp/sim/vcd.py"}
   load_filter_ratio: {value: 0.25, unit: "1", status: design, ref: D, note: "corner of the low-pass on the measured load force in the flow linearisation / lowest hydraulic natural frequency: unfiltered, the linearisation undamps the hydraulic mode"}
   dp_min: {value: 5.0e5, unit: Pa, status: design, ref: D, note: "floor of the A-side edge pressure drop in the flow linearisation: bounds its gain when the load nears what the supply can move"}

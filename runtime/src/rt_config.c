@@ -610,7 +610,7 @@ static const quantity_rule_t runtime_quantities[] = {
     RT_STEP(  "program[].wait",            "s",     0.0,     1e6),
 };
 
-/* configs/controller.yaml: units as harness/svsdp/controller.py TARGETS;
+/* configs/controller.yaml: units as harness/svsdp/control/controller.py TARGETS;
  * wide plausibility ranges (svsdp_design checks consistency). */
 static const quantity_rule_t controller_quantities[] = {
     ESTIMATE("estimates.friction_scale", friction_scale),
@@ -1390,7 +1390,7 @@ static int load_controller(const reader_t *rd, controller_values_t *values) {
     return rc == 0 ? reaction_masks(rd, values) : rc;
 }
 
-/* The design model from the nominal plant, as harness/svsdp/controller.py
+/* The design model from the nominal plant, as harness/svsdp/control/controller.py
  * MODEL, with the controller's estimates applied (ESTIMATES). */
 static void fill_model(svsdp_design_model_t *m, const svsdp_plant_params_t *p, const controller_values_t *c) {
     m->piston_diameter_m = (svsdp_real)p->piston_diameter_m;
