@@ -8,10 +8,11 @@ import time
 
 import numpy as np
 
-from svsdp import closed_loop, paths
-from svsdp import controller as cm
-from svsdp import scenario as scenario_mod
-from svsdp.plant import INPUT_DTYPE, Plant, load_params
+from svsdp import paths
+from svsdp.control import controller as cm
+from svsdp.sim import closed_loop
+from svsdp.sim import scenario as scenario_mod
+from svsdp.sim.plant import INPUT_DTYPE, Plant, load_params
 
 REPEATS = 5
 TARGET = 300.0

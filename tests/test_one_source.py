@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import yaml
 
-from svsdp import closed_loop, paths
-from svsdp import controller as cm
-from svsdp import scenario as scenario_mod
+from svsdp import paths
 from svsdp.config import ConfigError
-from svsdp.plant import Plant, ffi, lib, load_params
+from svsdp.control import controller as cm
+from svsdp.sim import closed_loop
+from svsdp.sim import scenario as scenario_mod
+from svsdp.sim.plant import Plant, ffi, lib, load_params
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"

@@ -6,9 +6,9 @@ import pathlib
 
 import numpy as np
 
-from . import config
+from .. import config
 from .cstruct import dtype_of
-from .lib import load as _load_native
+from ..control.lib import load as _load_native
 
 # the plant lives in the double build's native module, with the library
 # and the hosted layer (configuration, design, rollout)

@@ -1,94 +1,21 @@
-"""The `svsdp` command line."""
+"""`svsdp analyze`: the linear analysis (linearize, poles, rga, margins) and
+the energy comparison with the valve-controlled drive (power)."""
 from __future__ import annotations
 
-import argparse
 import json
 import pathlib
-import sys
 
-from . import paths
-from .config import ConfigError
+from .. import paths
+from ..config import ConfigError
 
 
 def _plant(args):
-    from .plant import Plant
+    from ..sim.plant import Plant
     return Plant.from_yaml(args.plant or paths.config_dir() / "plant.yaml")
 
 
-def cmd_simulate(args) -> int:
-    from .config import parse_overrides
-    from .run import run_scenario
-
-    if args.drive == "vcd" and args.mcap:
-        raise ConfigError("--mcap", args.mcap, "MCAP logs are written for --drive svsdp (the VCD has --summary, --plot)")
-    run = run_scenario(args.scenario, parse_overrides(args.set), plant_yaml=args.plant,
-                       controller_yaml=args.controller, real=args.real, progress=not args.quiet, drive=args.drive)
-    sc, result, info = run.scenario, run.result, run.summary
-    if args.summary:
-        pathlib.Path(args.summary).write_text(json.dumps(info, indent=2) + "\n")
-    hold_plot = None
-    if args.drive == "vcd":
-        _print_vcd(sc, info, args)
-        return 1 if info["nan_detected"] else 0
-    if args.mcap:
-        from .mcap_log import write_run
-        write_run(args.mcap, sc.name, result["log"], inputs=result.get("inputs"), controller=result.get("controller"))
-    if args.plot:
-        from . import plots
-        title = f"{sc.name}: {sc.description}"
-        if sc.mode == "open-loop":
-            plots.open_loop_figure(args.plot, title, result["log"], result["inputs"])
-        elif sc.mode == "level-only":
-            plots.level_figure(args.plot, title, result["log"], result["controller"])
-        else:
-            plots.tracking_figure(args.plot, title, result["log"], result["controller"])
-            if info.get("hold_window_s"):   # the load-hold and power panels as well
-                hold_plot = str(pathlib.Path(args.plot).with_name(pathlib.Path(args.plot).stem + "-hold.png"))
-                plots.load_hold_figure(hold_plot, title, result["log"], result["controller"], info["hold_window_s"])
-    print(f"{sc.name} ({sc.mode}): {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s "
-          f"({info['realtime_factor']:.0f}x real time, plant step {info['plant_step_s'] * 1e6:.0f} us)")
-    print(f"  pA {info['min_pA_Pa'] / 1e5:.2f} .. {info['max_pA_Pa'] / 1e5:.2f} bar, "
-          f"pB {info['min_pB_Pa'] / 1e5:.2f} .. {info['max_pB_Pa'] / 1e5:.2f} bar, "
-          f"final x {info['final_x_m'] * 1e3:.1f} mm, NaN: {'yes' if info['nan_detected'] else 'no'}")
-    if "max_abs_tracking_error_m" in info:
-        print(f"  tracking error max {info['max_abs_tracking_error_m'] * 1e3:.3f} mm, "
-              f"rms {info['rms_tracking_error_m'] * 1e3:.3f} mm; lowest chamber pressure while moving "
-              f"{info['min_chamber_pressure_while_moving_Pa'] / 1e5:.1f} bar; final state {info['final_state']}"
-              + (f", faults {info['faults']}" if info["faults"] else ""))
-    if "min_lower_chamber_after_pset_Pa" in info and info["pset_first_reached_s"] is not None:
-        print(f"  pset {info['pset_Pa'] / 1e5:.0f} bar first reached at {info['pset_first_reached_s']:.3f} s, "
-              f"lower chamber after that >= {info['min_lower_chamber_after_pset_Pa'] / 1e5:.1f} bar")
-    if "energy_in_J" in info:
-        _print_energy(info)
-    for flag, target in (("summary", args.summary), ("MCAP log", args.mcap), ("plot", args.plot),
-                         ("load-hold plot", hold_plot)):
-        if target:
-            print(f"  {flag}: {target}")
-    failed = info["nan_detected"] or info.get("final_state") == "FAULT"
-    return 1 if failed else 0
-
-
-def _print_energy(info: dict) -> None:
-    print(f"  energy in {info['energy_in_J'] / 1e3:.2f} kJ, out {info['energy_out_J'] / 1e3:.2f} kJ "
-          f"(efficiency {info['efficiency'] * 100:.1f} %)" +
-          (f"; hold {info['hold_window_s'][0]:.2f}-{info['hold_window_s'][1]:.2f} s: "
-           f"{info['hold_power_W']:.1f} W, drift {info['hold_drift_m'] * 1e3:.3f} mm"
-           if info.get("hold_window_s") else ""))
-
-
-def _print_vcd(sc, info: dict, args) -> None:
-    print(f"{sc.name} (VCD baseline): {info['sim_time_s']:.3f} s simulated in {info['wall_time_s']:.3f} s")
-    print(f"  tracking error max {info['max_abs_tracking_error_m'] * 1e3:.3f} mm, "
-          f"rms {info['rms_tracking_error_m'] * 1e3:.3f} mm; final state {info['final_state']}")
-    _print_energy(info)
-    if args.plot:
-        print("  --plot: use `svsdp analyze power` for the VCD against the SvSDP (paper fig. 10)")
-    if args.summary:
-        print(f"  summary: {args.summary}")
-
-
 def cmd_linearize(args) -> int:
-    from .analysis import linearize_report
+    from ..analysis.linearize import linearize_report
 
     report = linearize_report(_plant(args), args.x, args.p0, args.direction)
     text = json.dumps(report, indent=2) + "\n"
@@ -100,8 +27,8 @@ def cmd_linearize(args) -> int:
 
 
 def cmd_power(args) -> int:
-    from .config import parse_overrides
-    from .power import compare, table
+    from ..config import parse_overrides
+    from ..energy.power import compare, table
 
     rows, runs = compare(args.scenario, parse_overrides(args.set), args.concept or ["none", "pocv", "pvlh"],
                          plant_yaml=args.plant, controller_yaml=args.controller, progress=not args.quiet)
@@ -110,16 +37,16 @@ def cmd_power(args) -> int:
         pathlib.Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
         print(f"  comparison: {args.json}")
     if args.plot:
-        from .power import figure
+        from ..energy.power import figure
         figure(args.plot, runs)
         print(f"  plot: {args.plot}")
     return 0
 
 
 def _plant_and_controller(args):
-    from . import controller as controller_mod
-    from .config import parse_overrides
-    from .plant import Plant, load_params
+    from ..control import controller as controller_mod
+    from ..config import parse_overrides
+    from ..sim.plant import Plant, load_params
 
     overrides = parse_overrides(args.set)
     unknown = set(overrides) - {"plant", "controller"}
@@ -137,12 +64,12 @@ def _write_json(path, report) -> None:
 
 
 def cmd_poles(args) -> int:
-    from .linear import pole_sweep
+    from ..analysis.linear import pole_sweep
 
     sweep = pole_sweep(_plant(args), args.p0, args.n, args.direction)
     _write_json(args.json, sweep)
     if args.plot:
-        from .linear_plots import poles_figure
+        from ..analysis.linear_plots import poles_figure
         poles_figure(args.plot, sweep)
     f = [row["hydraulic_natural_frequency_Hz"] for row in sweep["positions"]]
     print(f"p0 = {args.p0 / 1e5:g} bar, {args.n} positions: hydraulic natural frequency {min(f):.2f} .. "
@@ -153,13 +80,13 @@ def cmd_poles(args) -> int:
 def cmd_rga(args) -> int:
     import numpy as np
 
-    from .linear import rga_sweep
+    from ..analysis.linear import rga_sweep
 
     plant, ctrl = _plant_and_controller(args)
     report = rga_sweep(plant, ctrl, args.x, args.p0, np.logspace(0, 3, args.n), args.direction)
     _write_json(args.json, report)
     if args.plot:
-        from .linear_plots import rga_figure
+        from ..analysis.linear_plots import rga_figure
         rga_figure(args.plot, report)
     w = np.array(report["w_radps"])
     band = (w >= 1.0) & (w <= 100.0)
@@ -173,7 +100,7 @@ def cmd_rga(args) -> int:
 def cmd_margins(args) -> int:
     import numpy as np
 
-    from .loops import margin_table
+    from ..analysis.loops import margin_table
 
     plant, ctrl = _plant_and_controller(args)
     pressures = args.p0 or [4.0e5, 30.0e5, 100.0e5]
@@ -181,7 +108,7 @@ def cmd_margins(args) -> int:
                          args.delay, args.direction, progress=not args.quiet)
     _write_json(args.json, table)
     if args.plot:
-        from .linear_plots import margins_figure
+        from ..analysis.linear_plots import margins_figure
         margins_figure(args.plot, table)
     for loop in ("motion", "level"):
         for p0 in pressures:
@@ -194,28 +121,9 @@ def cmd_margins(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="svsdp", description=__doc__)
-    parser.add_argument("--plant", help="plant parameter YAML (default configs/plant.yaml)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bars (for scripts)")
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    sim = sub.add_parser("simulate", help="run a scenario of configs/scenarios")
-    sim.add_argument("scenario", help="scenario name (configs/scenarios/NAME.yaml) or a YAML path")
-    sim.add_argument("--summary", metavar="FILE.json")
-    sim.add_argument("--mcap", metavar="FILE.mcap")
-    sim.add_argument("--plot", metavar="FILE.png")
-    sim.add_argument("--set", action="append", metavar="DOC.KEY=VALUE",
-                     help="override a config value, DOC = plant, controller or scenario "
-                          "(e.g. controller.estimates.friction_scale=0.8); repeatable")
-    sim.add_argument("--controller", help="controller YAML (default configs/controller.yaml)")
-    sim.add_argument("--real", choices=("double", "float"), default="double",
-                     help="the library build to run (svsdp_real)")
-    sim.add_argument("--drive", choices=("svsdp", "vcd"), default="svsdp",
-                     help="the SvSDP (default) or the valve-controlled baseline (configs/vcd.yaml)")
-    sim.set_defaults(func=cmd_simulate)
-
-    analyze = sub.add_parser("analyze", help="linear analysis")
+def register(subparsers) -> None:
+    """Add `analyze` and its tools to the `svsdp` subparsers (cli.build_parser)."""
+    analyze = subparsers.add_parser("analyze", help="linear analysis")
     tools = analyze.add_subparsers(dest="tool", required=True)
     lin = tools.add_parser("linearize", help="A, B, C, D at an operating point")
     lin.add_argument("--x", type=float, required=True, metavar="X_m", help="piston position [m]")
@@ -268,22 +176,3 @@ def build_parser() -> argparse.ArgumentParser:
     power.add_argument("--set", action="append", metavar="DOC.KEY=VALUE",
                        help="override a config value, DOC = plant, controller, scenario or vcd; repeatable")
     power.set_defaults(func=cmd_power)
-    # engineering tools, each registering its own subcommands
-    from . import cli_ident, cli_identify_plant, cli_record
-    cli_ident.register(sub)           # excite, identify drive (creates `identify`)
-    cli_identify_plant.register(sub)  # identify plant (adds to `identify`)
-    cli_record.register(sub)          # record, report
-    return parser
-
-
-def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ConfigError, ValueError) as exc:
-        print(f"svsdp: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import pathlib
 
-from . import config
+from .. import config
 from . import lib as libmod
 
 HOLD_PHASES = ("OFF", "CLOSING", "HELD", "OPENING")
@@ -74,7 +74,7 @@ def load_config(path: str | pathlib.Path, overrides: dict | None = None) -> dict
     """configs/controller.yaml through the hosted loader the runtime uses
     (svsdp_config_load_controller: every key, unit, range and fault
     reaction checked); overrides {dotted.key: value} first."""
-    from .plant import override_items, raise_config_error
+    from ..sim.plant import override_items, raise_config_error
 
     _keep, items, n = override_items(overrides)
     config = _ffi.new("svsdp_controller_config_t *")
@@ -113,7 +113,7 @@ class Controller:
         params = _ffi.new("svsdp_controller_params_t *") if real != "double" else self.params
         model = _ffi.new("svsdp_design_model_t *") if real != "double" else self.model
         report = _ffi.new("svsdp_design_report_t *") if real != "double" else self.report_c
-        from .plant import params_struct, raise_config_error
+        from ..sim.plant import params_struct, raise_config_error
         plant = params_struct(plant_params)
         if _lib.svsdp_design_from_config(plant, b"plant.yaml", self.config, b"controller.yaml", model, params,
                                          report, err) != 0:

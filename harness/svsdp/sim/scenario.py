@@ -6,7 +6,7 @@ import pathlib
 
 import numpy as np
 
-from . import config
+from .. import config
 
 # input name -> (unit, field of svsdp_plant_inputs_t)
 INPUTS = {

@@ -48,7 +48,7 @@ import time
 
 import numpy as np
 
-from .plant import INPUT_DTYPE, Plant, PlantError, param_table
+from ..sim.plant import INPUT_DTYPE, Plant, PlantError, param_table
 
 PLANT_TOPIC = "/svsdp/plant"
 INPUT_TOPIC = "/svsdp/inputs"

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from . import energy
-from .controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, REQUESTS, STATES, Controller, fault_names
+from ..energy import metrics as energy
+from ..control.controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, REQUESTS, STATES, Controller, fault_names
 from .cstruct import dtype_of, to_record
 from .plant import OUTPUT_DTYPE, Plant, PlantError, ffi as plant_ffi, lib as plant_lib
 from .scenario import Scenario
@@ -76,7 +76,7 @@ def run_rollout(scenario: Scenario, plant: Plant, controller: Controller, progre
     """The closed loop stepped in C over the whole scenario (svsdp_rollout_run)
     in slices of 1 % for the progress bar; the plant and controller objects
     hold the final state afterwards."""
-    from .progress import progress as progress_bar
+    from ..progress import progress as progress_bar
 
     ffi, lib = plant_ffi, plant_lib
     period = scenario.control_period_s
@@ -125,7 +125,7 @@ def run_rollout(scenario: Scenario, plant: Plant, controller: Controller, progre
 def run_closed_loop_per_cycle(scenario: Scenario, plant: Plant, controller: Controller,
                               progress: bool = False) -> dict:
     """The closed loop stepped from Python, one control period at a time."""
-    from .progress import progress as progress_bar
+    from ..progress import progress as progress_bar
 
     period = scenario.control_period_s
     substeps = _substeps(scenario, plant)
@@ -177,7 +177,7 @@ MOVING_STATES = (STATES.index("TRACKING"), STATES.index("HOLD"))
 def summary(scenario: Scenario, result: dict) -> dict:
     """Closed-loop figures; errors over the enabled states, pressures while a
     move runs (the trajectory's velocity reference is not zero)."""
-    from .simulate import summary as open_loop_summary
+    from .open_loop import summary as open_loop_summary
 
     info = open_loop_summary(scenario, result)
     log, ctrl = result["log"], result["controller"]
@@ -272,7 +272,7 @@ def run_level_only(scenario: Scenario, plant: Plant, controller: Controller) -> 
 
 def level_summary(scenario: Scenario, result: dict, pset_Pa: float) -> dict:
     """fig. 7 figures: the lower chamber pressure once pset was first reached."""
-    from .simulate import summary as open_loop_summary
+    from .open_loop import summary as open_loop_summary
 
     info = open_loop_summary(scenario, result)
     log, ctrl = result["log"], result["controller"]
