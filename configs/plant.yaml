@@ -9,8 +9,8 @@
 #         design   a numerical or design choice of this project
 # ref:    S1 = AAU parameter script for the SvSDP prototype (L. Schmidt, 2017)
 #         R  = Bosch Rexroth external gear pumps AZPF, RE 10089
-#         P  = the paper (seed), M = Rexroth MSK motor data sheet class
-#         PM = shared/PARAMETERS.md
+#         P  = the paper (Sloth-Odgaard et al., Aalborg University 2016), M = Rexroth MSK motor data sheet class
+#         PM = docs/parameters.md (the set and its checks)
 
 cylinder:
   piston_diameter: {value: 0.063, unit: m, status: source, ref: S1}

@@ -8,7 +8,7 @@
 # status, ref, note; statuses as in configs/plant.yaml. Nothing here is
 # measured: the paper gives neither the VCD's supply pressure nor its valve,
 # so the values are sized from the fig. 10 duty (20 kN, 125 mm/s) and say so.
-# ref: P = the paper (seed), PM = shared/PARAMETERS.md class values,
+# ref: P = the paper (Sloth-Odgaard et al., Aalborg University 2016), PM = docs/parameters.md class values,
 #      D = derived here (the computation is in the note).
 # Derived numbers use Ap = 3.117e-3 m^2, Ar = 2.155e-3 m^2, pT = 1 bar,
 # friction at 125 mm/s 1741 N + 6480 N*s/m * 0.125 m/s = 2551 N.

@@ -143,7 +143,7 @@ def test_power_outputs_follow_eq_28_to_32(point):
 
 
 def test_holding_20kN_with_pB_at_tank_takes_27Nm_of_pump_torque(plant):
-    """PARAMETERS.md: holding 20 kN with pB at tank pressure needs
+    """docs/parameters.md: holding 20 kN with pB at tank pressure needs
     pA = (20 kN + pT Ar)/Ap = 64.9 bar and, with P2 delivering into A as well,
     T_p = (K1w + K2w)(pA - pT) = 27.4 Nm. A proportional position loop holds
     the piston with both valves shut; P3 then sucks B down to tank pressure

@@ -107,7 +107,7 @@ def test_lowest_natural_frequency_at_30_bar(plant):
     freqs = [hydraulic_natural_frequency_Hz(plant.linearize(x, 30e5)["A"]) for x in xs]
     k = int(np.argmin(freqs))
     assert freqs[k] == pytest.approx(16.0, rel=0.10)
-    assert xs[k] == pytest.approx(0.467, abs=0.03)   # PARAMETERS.md: H = sqrt(alpha) there
+    assert xs[k] == pytest.approx(0.467, abs=0.03)   # docs/parameters.md: H = sqrt(alpha) there
     # the eigenvalue of the linear model agrees with the textbook formula
     formula = plant.linearize(xs[k], 30e5)["natural_frequency_Hz"]
     assert freqs[k] == pytest.approx(formula, rel=0.02)
@@ -121,8 +121,8 @@ def test_bulk_modulus_matches_parameter_checks(plant):
 def test_holding_20kN_needs_about_28Nm(plant):
     """A proportional position loop holds the piston against 20 kN. Once it
     has settled (no motion, so friction carries nothing), the shaft torque is
-    the paper's 28 Nm (PARAMETERS.md: 27.4 Nm with pB at tank pressure) and
-    the speed covers the pump leakage (PARAMETERS.md: about +2.5 rad/s)."""
+    the paper's 28 Nm (docs/parameters.md: 27.4 Nm with pB at tank pressure) and
+    the speed covers the pump leakage (docs/parameters.md: about +2.5 rad/s)."""
     plant.reset(0.35, 65e5, 1e5)
     substeps = int(round(1e-3 / plant.dt_s))
     torques, speeds, velocities = [], [], []

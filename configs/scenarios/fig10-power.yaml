@@ -1,5 +1,5 @@
 # Paper fig. 10a: the power comparison trajectory with a 20 kN load
-# (configs/plant.yaml, PARAMETERS.md S1) pushing against extension: lift
+# (configs/plant.yaml, docs/parameters.md, S1) pushing against extension: lift
 # 0.05 -> 0.65 m at up to 0.125 m/s, hold the load at standstill from the
 # end of the lift (about 5.5 s) to 9 s (the hold window of the summary: from
 # the hold request to the resume request), then lower to 0.15 m. The hold
