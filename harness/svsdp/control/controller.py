@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 import pathlib
 
-from .. import config
 from . import lib as libmod
 
 HOLD_PHASES = ("OFF", "CLOSING", "HELD", "OPENING")
@@ -33,14 +32,11 @@ def fault_names(bits: int) -> list[str]:
     return [name for i, name in enumerate(FAULTS) if bits & (1 << i)]
 
 
-def config_table(doc: int = _lib.SVSDP_DOC_CONTROLLER) -> list[dict]:
-    """A document's key table from the hosted layer: key, unit, min, max,
-    flags, store, offset, count."""
-    count = _ffi.new("size_t *")
-    rows = _lib.svsdp_config_table(doc, count)
-    return [{"key": _ffi.string(r.key).decode(), "unit": _ffi.string(r.unit).decode(), "min": r.min, "max": r.max,
-             "flags": r.flags, "store": r.store, "offset": r.offset, "count": r.count}
-            for r in (rows[i] for i in range(count[0]))]
+def config_table() -> list[dict]:
+    """controller.yaml's key table from the hosted layer: key, unit, min,
+    max, flags, store, offset, count."""
+    from ..sim import documents
+    return documents.table(_lib.SVSDP_DOC_CONTROLLER)
 
 
 _STORED = {_lib.SVSDP_STORE_DOUBLE: "double *", _lib.SVSDP_STORE_REAL: "svsdp_real *", _lib.SVSDP_STORE_INT: "int *"}
@@ -74,14 +70,9 @@ def load_config(path: str | pathlib.Path, overrides: dict | None = None) -> dict
     """configs/controller.yaml through the hosted loader the runtime uses
     (svsdp_config_load_controller: every key, unit, range and fault
     reaction checked); overrides {dotted.key: value} first."""
-    from ..sim.plant import override_items, raise_config_error
-
-    _keep, items, n = override_items(overrides)
-    config = _ffi.new("svsdp_controller_config_t *")
-    err = _ffi.new("svsdp_config_error_t *")
-    if _lib.svsdp_config_load_controller(str(path).encode(), items, n, config, err) != 0:
-        raise_config_error(err)
-    return values_from_config(config)
+    from ..sim import documents
+    return values_from_config(documents.load(_lib.svsdp_config_load_controller, path, overrides,
+                                             "svsdp_controller_config_t *"))
 
 
 def _copy_struct(ffi, dst, src) -> None:
@@ -109,15 +100,16 @@ class Controller:
         # runtime's; a float controller takes the same design, converted
         self.config = config_from_values(controller_values)
         self.targets = self.config.targets
-        err = _ffi.new("svsdp_config_error_t *")
+        from ..sim import documents
+        from ..sim.plant import params_struct
+        err = documents.new_error()
         params = _ffi.new("svsdp_controller_params_t *") if real != "double" else self.params
         model = _ffi.new("svsdp_design_model_t *") if real != "double" else self.model
         report = _ffi.new("svsdp_design_report_t *") if real != "double" else self.report_c
-        from ..sim.plant import params_struct, raise_config_error
         plant = params_struct(plant_params)
         if _lib.svsdp_design_from_config(plant, b"plant.yaml", self.config, b"controller.yaml", model, params,
                                          report, err) != 0:
-            raise_config_error(err)
+            documents.raise_config_error(err)
         if real != "double":  # the float build designs from the same model and targets, converted
             _copy_struct(ffi, self.model, model)
             self.targets = ffi.new("svsdp_design_targets_t *")

@@ -6,13 +6,11 @@ import pathlib
 
 import numpy as np
 
-from .. import config
+from . import documents
 from .cstruct import dtype_of
-from ..control.lib import load as _load_native
-
 # the plant lives in the double build's native module, with the library
 # and the hosted layer (configuration, design, rollout)
-ffi, lib = _load_native("double")
+from .documents import ffi, lib
 
 ERRORS = {
     lib.SVSDP_PLANT_E_NULL: "null pointer",
@@ -37,39 +35,9 @@ class PlantError(RuntimeError):
 
 
 def param_table() -> list[dict]:
-    """The plant document's table (hosted/: svsdp_plant_params_table): name,
-    unit, min, max, offset, count."""
-    count = ffi.new("size_t *")
-    rows = lib.svsdp_plant_params_table(count)
-    return [{"name": ffi.string(rows[i].key).decode(), "unit": ffi.string(rows[i].unit).decode(),
-             "min": rows[i].min, "max": rows[i].max, "offset": rows[i].offset, "count": rows[i].count}
-            for i in range(count[0])]
-
-
-def override_items(overrides: dict | None) -> tuple[list, object, int]:
-    """--set overrides {dotted.key: value} as svsdp_config_override_t[]
-    (values as text), with the cdata that keeps the strings alive."""
-    texts = []
-    for key, value in (overrides or {}).items():
-        if isinstance(value, (list, tuple)):
-            text = "[" + ", ".join(repr(float(v)) if not isinstance(v, bool) else str(v) for v in value) + "]"
-        elif isinstance(value, bool):
-            text = str(value).lower()
-        elif isinstance(value, (int, float)):
-            text = repr(float(value))
-        else:
-            text = str(value)
-        texts.append((ffi.new("char[]", str(key).encode()), ffi.new("char[]", text.encode())))
-    items = ffi.new("svsdp_config_override_t[]", max(1, len(texts)))
-    for i, (key, text) in enumerate(texts):
-        items[i].key, items[i].value = key, text
-    return texts, items, len(texts)
-
-
-def raise_config_error(err) -> None:
-    """A failed hosted loader's svsdp_config_error_t as ConfigError."""
-    raise config.ConfigError(ffi.string(err.file).decode(), ffi.string(err.key).decode() or "(file)",
-                             ffi.string(err.reason).decode())
+    """The plant document's table (hosted/: SVSDP_DOC_PLANT): name, unit,
+    min, max, offset, count."""
+    return [dict(row, name=row["key"]) for row in documents.table(lib.SVSDP_DOC_PLANT)]
 
 
 def params_to_dict(raw) -> dict[str, float | list[float] | str]:
@@ -104,12 +72,7 @@ def load_params(path: str | pathlib.Path, overrides: dict | None = None) -> dict
     """A plant YAML with its `include:` fragments, through the one loader the
     runtime uses too (svsdp_config_load_plant: units, ranges, status and the
     plant's own checks); overrides {dotted.key: value} replace values first."""
-    _keep, items, n = override_items(overrides)
-    raw = ffi.new("svsdp_plant_params_t *")
-    err = ffi.new("svsdp_config_error_t *")
-    if lib.svsdp_config_load_plant(str(path).encode(), items, n, raw, err) != 0:
-        raise_config_error(err)
-    return params_to_dict(raw)
+    return params_to_dict(documents.load(lib.svsdp_config_load_plant, path, overrides, "svsdp_plant_params_t *"))
 
 
 OUTPUT_DTYPE = dtype_of(ffi, "svsdp_plant_outputs_t")

@@ -71,16 +71,13 @@ def load(path: str | pathlib.Path, overrides: dict | None = None) -> Scenario:
     """A scenario file: its run (name, mode, duration, periods, initial
     state, sequence) through the hosted loader, with the overrides of those
     keys; its input tables and plant settings here."""
-    from .plant import ffi, lib, override_items, raise_config_error
+    from . import documents
 
     path = pathlib.Path(path)
     overrides = overrides or {}
     ours = {k: v for k, v in overrides.items() if k.split(".")[0] in HARNESS_KEYS}
-    _keep, items, n = override_items({k: v for k, v in overrides.items() if k not in ours})
-    program = ffi.new("svsdp_scenario_t *")
-    err = ffi.new("svsdp_config_error_t *")
-    if lib.svsdp_scenario_load(str(path).encode(), items, n, program, err) != 0:
-        raise_config_error(err)
+    program = documents.load(documents.lib.svsdp_scenario_load, path,
+                             {k: v for k, v in overrides.items() if k not in ours}, "svsdp_scenario_t *")
     doc = config.apply_overrides(config.load_yaml(path), ours, path)
     mode = MODES[program.mode]
     tables = {}
@@ -94,7 +91,8 @@ def load(path: str | pathlib.Path, overrides: dict | None = None) -> Scenario:
     plant = doc.get("plant") or {}
     if not isinstance(plant, dict) or not all(isinstance(k, str) for k in plant):
         raise config.ConfigError(path, "plant", "expected a mapping {dotted.plant.key: value}")
-    return Scenario(name=ffi.string(program.name).decode(), description=str(doc.get("description", "")), path=path,
+    return Scenario(name=documents.ffi.string(program.name).decode(), description=str(doc.get("description", "")),
+                    path=path,
                     duration_s=program.duration_s, log_period_s=program.log_period_s, x0_m=program.x0_m,
                     pA0_Pa=program.pA0_Pa, pB0_Pa=program.pB0_Pa, inputs=tables, mode=mode,
                     control_period_s=program.control_period_s, program=program, plant_overrides=dict(plant))
