@@ -239,11 +239,12 @@ runtime-test: $(RUNTIME_TEST_BINS)
 	@set -e; for t in $(RUNTIME_TEST_BINS); do echo "== $$t"; $$t; done
 
 # libFuzzer targets (clang): the SLCAN parser, stream assembly and CAN
-# frame decoding; the command and setpoint checks; the configuration loader.
+# frame decoding; the command and setpoint checks; the configuration loader;
+# the --set override parser.
 # `make fuzz` runs each FUZZ_SECONDS, `make test` FUZZ_SMOKE_SECONDS; the
 # corpora grow in build/fuzz/corpus/ from runtime/fuzz/seeds/ (and the
 # project's configs for the loader); crashes land in build/fuzz/crashes/.
-FUZZ_TARGETS := slcan commands config
+FUZZ_TARGETS := slcan commands config overrides
 FUZZ_SECONDS ?= 60
 FUZZ_SMOKE_SECONDS ?= 3
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
@@ -265,11 +266,15 @@ $(BUILD)/fuzz/fuzz_config: runtime/fuzz/fuzz_config.c runtime/src/rt_config.c $(
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lcyaml -lm -o $@
 
+$(BUILD)/fuzz/fuzz_overrides: runtime/fuzz/fuzz_overrides.c $(HOSTED_SRC) $(LIB_SRC) $(HOSTED_HDR) $(LIB_HDR) | deps-apt
+	@mkdir -p $(dir $@)
+	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lcyaml -lm -o $@
+
 # the corpora: the seeds, and the configs with their selector byte (fuzz_config.c)
 FUZZ_CONFIG_SEEDS := runtime plant controller scenarios/fig9-tracking
 $(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) $(foreach f,$(FUZZ_CONFIG_SEEDS),configs/$(f).yaml)
 	@for t in $(FUZZ_TARGETS); do mkdir -p $(BUILD)/fuzz/corpus/$$t; done
-	@for t in slcan commands; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
+	@for t in slcan commands overrides; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
 	@i=0; for f in $(FUZZ_CONFIG_SEEDS); do \
 	  { printf "\\$$(printf '%03o' $$i)"; cat configs/$$f.yaml; } > $(BUILD)/fuzz/corpus/config/seed-$$(basename $$f).yaml; \
 	  i=$$((i + 1)); done
