@@ -25,6 +25,15 @@ inline double sqrt_reg(double dp, double dp_t) {
     return dp / std::sqrt(std::sqrt(dp * dp + dp_t * dp_t));
 }
 
+// sqrt_reg and its slope d/d(dp) = (dp^2/2 + dp_t^2) / (dp^2 + dp_t^2)^(5/4)
+// from the same two roots, for the line-node Newton solves.
+inline double sqrt_reg(double dp, double dp_t, double &slope) {
+    const double r = dp * dp + dp_t * dp_t;
+    const double root4 = std::sqrt(std::sqrt(r));
+    slope = (0.5 * dp * dp + dp_t * dp_t) / (r * root4);
+    return dp / root4;
+}
+
 // C1 opening ramp of a check valve over [crack, full].
 inline double check_opening(const svsdp_plant_params_t &p, double dp) {
     const double z = (dp - p.check_cracking_pressure_Pa) /
@@ -32,6 +41,13 @@ inline double check_opening(const svsdp_plant_params_t &p, double dp) {
     if (z <= 0.0) return 0.0;
     if (z >= 1.0) return 1.0;
     return z * z * (3.0 - 2.0 * z);
+}
+
+// d(check_opening)/d(dp).
+inline double check_opening_slope(const svsdp_plant_params_t &p, double dp) {
+    const double span = p.check_full_open_pressure_Pa - p.check_cracking_pressure_Pa;
+    const double z = (dp - p.check_cracking_pressure_Pa) / span;
+    return z > 0.0 && z < 1.0 ? 6.0 * z * (1.0 - z) / span : 0.0;
 }
 
 // Check valve flow inlet -> outlet for dp = p_in - p_out; never negative.
@@ -57,6 +73,11 @@ inline double check_flow_slope(const svsdp_plant_params_t &p, double dp) {
 inline double relief_flow(const svsdp_plant_params_t &p, double dp) {
     const double over = dp - p.relief_setting_Pa;
     return over > 0.0 ? p.relief_flow_gain_m3psPa * over : 0.0;
+}
+
+// d(relief_flow)/d(dp).
+inline double relief_flow_slope(const svsdp_plant_params_t &p, double dp) {
+    return dp - p.relief_setting_Pa > 0.0 ? p.relief_flow_gain_m3psPa : 0.0;
 }
 
 // Proportional valve opening from the (clamped) spool position.

@@ -80,13 +80,63 @@ double solve_node(F f, double guess, double p_floor) {
     return best;
 }
 
+// A flow (or a node's net inflow) and its slope against the line pressure.
+struct Flow {
+    double q, dq;
+};
+
+// Line-node root (f strictly decreasing, as for solve_node) by Newton's
+// method on the net inflow and its slope, started at the caller's guess:
+// the last solution (the previous stage's or step's line pressure), so that
+// two or three samples usually do. Each sample narrows a bracket (f > 0: the
+// root lies above); a Newton step that leaves it is replaced by the
+// bisection, one below the floor by the floor itself. Converged when the step
+// is below 1e-9 relative (solve_node's bracket width); f' = 0 (no leakage,
+// every valve shut) or no convergence in 12 samples hands over to
+// solve_node from the last sample.
+template <class F>
+double solve_line(F f, double guess, double p_floor) {
+    double x = std::max(guess, p_floor);
+    double lo = p_floor, hi = 1e9;
+    bool has_lo = false, has_hi = false;
+    for (int i = 0; i < 12; ++i) {
+        const Flow e = f(x);
+        if (e.q == 0.0) return x;
+        if (e.q > 0.0) {
+            lo = x;
+            has_lo = true;
+        } else {
+            if (x <= p_floor) return p_floor;   // outflow wins at the floor (cavitation)
+            hi = x;
+            has_hi = true;
+        }
+        if (!(e.dq < 0.0)) break;
+        const double tol = 1e-9 * (1.0 + std::fabs(x));
+        double next = x - e.q / e.dq;
+        if (std::fabs(next - x) <= tol) return next;
+        if (!(next > lo && next < hi)) {
+            if (has_lo && has_hi) {
+                if (hi - lo <= tol) return 0.5 * (lo + hi);
+                next = 0.5 * (lo + hi);
+            } else if (next <= p_floor) {
+                next = p_floor;
+            } else {
+                break;   // above 1e9 or not a number
+            }
+        }
+        x = next;
+    }
+    return solve_node([&](double pl) { return f(pl).q; }, x, p_floor);
+}
+
 // Opening of a load-hold valve, 1, from its state h. PVLH: h is the spool.
 // POCV: a check valve (free flow line -> chamber) that the pilot also opens
 // once ratio * (p_pilot - pT) beats the chamber pressure on the seat; h is
 // the pilot pressure, the other line's pressure behind the pilot piston's
 // lag (without it the two valves pilot each other within one step and
-// chatter).
-double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
+// chatter). slope: d(opening)/d(p_line).
+double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch, double &slope) {
+    slope = 0.0;
     if (p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH) {
         const double spool = h;
         // a seat valve: shut (no leakage) until the spool has travelled the overlap
@@ -95,54 +145,91 @@ double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, doub
     }
     const double pT = p.tank_pressure_Pa;
     const double piloted = svsdp::check_opening(p, p.hold_pilot_ratio * (h - pT) - (p_ch - pT));
-    return std::max(svsdp::check_opening(p, p_line - p_ch), piloted);
+    const double free = svsdp::check_opening(p, p_line - p_ch);
+    if (free < piloted) return piloted;
+    slope = svsdp::check_opening_slope(p, p_line - p_ch);
+    return free;
 }
 
-double hold_flow(const svsdp_plant_params_t &p, double opening, double p_line, double p_ch) {
-    return opening > 0.0
-        ? p.hold_valve_flow_coefficient * opening * svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa) : 0.0;
+double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
+    double slope;
+    return hold_opening(p, h, p_line, p_ch, slope);
+}
+
+// Flow line -> chamber through the hold valve in state h, and its slope.
+Flow hold_flow(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
+    double d_open;
+    const double opening = hold_opening(p, h, p_line, p_ch, d_open);
+    if (!(opening > 0.0)) return {0.0, 0.0};
+    double d_root;
+    const double root = svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa, d_root);
+    const double k = p.hold_valve_flow_coefficient;
+    return {k * opening * root, k * (d_open * root + opening * d_root)};
 }
 
 // The manifold-side flows of each chamber's line at line pressure pl: what
 // reaches the chamber directly without hold valves, or flows through the
-// hold valve with them.
+// hold valve with them; with Slope also their slope against pl (for
+// solve_line), else dq is 0.
 struct Lines {
     const svsdp_plant_model_t &m;
     const State &s;
-    double q_cvap21;
 
     double open_a() const { return svsdp::valve_opening(m.p, s[SVSDP_PLANT_YA]); }
     double open_b() const { return svsdp::valve_opening(m.p, s[SVSDP_PLANT_YB]); }
-    double valve_flow(double open, double pl) const {
-        return open > 0.0
-            ? m.p.valve_flow_coefficient * open * svsdp::sqrt_reg(pl - m.p.tank_pressure_Pa, m.p.valve_laminar_pressure_Pa)
-            : 0.0;
+    template <bool Slope = true>
+    Flow valve_flow(double open, double pl) const {
+        if (!(open > 0.0)) return {0.0, 0.0};
+        const double k = m.p.valve_flow_coefficient * open;
+        const double dp = pl - m.p.tank_pressure_Pa, dp_t = m.p.valve_laminar_pressure_Pa;
+        if constexpr (!Slope) return {k * svsdp::sqrt_reg(dp, dp_t), 0.0};
+        double slope;
+        const double root = svsdp::sqrt_reg(dp, dp_t, slope);
+        return {k * root, k * slope};
     }
-    // P1 + CVAP21 + ACVA - AV - RVA, into the chamber A side
-    double net_a(double pl, double open) const {
+    // P1 + CVAP21 + ACVA - AV - RVA, into the chamber A side; the CVAP21
+    // flow qc (with its slope dqc: the manifold moves with line A at the
+    // start of a step, not within it)
+    template <bool Slope = true>
+    Flow net_a(double pl, double open, double qc, double dqc) const {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
-        return p.p1_displacement_m3prad * s[SVSDP_PLANT_W] - p.p1_leakage_m3psPa * (pl - pT) + q_cvap21 +
-               svsdp::check_flow(p, pT - pl) - valve_flow(open, pl) - svsdp::relief_flow(p, pl - pT);
+        const Flow av = valve_flow<Slope>(open, pl);
+        const double q = p.p1_displacement_m3prad * s[SVSDP_PLANT_W] - p.p1_leakage_m3psPa * (pl - pT) + qc +
+                         svsdp::check_flow(p, pT - pl) - av.q - svsdp::relief_flow(p, pl - pT);
+        if constexpr (!Slope) return {q, 0.0};
+        return {q, -p.p1_leakage_m3psPa + dqc - svsdp::check_flow_slope(p, pT - pl) - av.dq -
+                       svsdp::relief_flow_slope(p, pl - pT)};
     }
     // -P3 + ACVB - BV - RVB, into the chamber B side
-    double net_b(double pl, double open) const {
+    template <bool Slope = true>
+    Flow net_b(double pl, double open) const {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
-        return -(p.p3_displacement_m3prad * s[SVSDP_PLANT_W] + p.p3_leakage_m3psPa * (pl - pT)) +
-               svsdp::check_flow(p, pT - pl) - valve_flow(open, pl) - svsdp::relief_flow(p, pl - pT);
+        const Flow bv = valve_flow<Slope>(open, pl);
+        const double q = -(p.p3_displacement_m3prad * s[SVSDP_PLANT_W] + p.p3_leakage_m3psPa * (pl - pT)) +
+                         svsdp::check_flow(p, pT - pl) - bv.q - svsdp::relief_flow(p, pl - pT);
+        if constexpr (!Slope) return {q, 0.0};
+        return {q, -p.p3_leakage_m3psPa - svsdp::check_flow_slope(p, pT - pl) - bv.dq -
+                       svsdp::relief_flow_slope(p, pl - pT)};
     }
-    // Line pressures where the flows balance the hold valve flow.
-    void solve(double p_floor, double &pla, double &plb) const {
-        const svsdp_plant_params_t &p = m.p;
-        const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB];
+    // net inflow of each line node less its hold valve flow
+    Flow balance_a(double pl, double open, double qc, double dqc) const {
+        const Flow in = net_a(pl, open, qc, dqc);
+        const Flow out = hold_flow(m.p, s[SVSDP_PLANT_HA], pl, s[SVSDP_PLANT_PA]);
+        return {in.q - out.q, in.dq - out.dq};
+    }
+    Flow balance_b(double pl, double open) const {
+        const Flow in = net_b(pl, open);
+        const Flow out = hold_flow(m.p, s[SVSDP_PLANT_HB], pl, s[SVSDP_PLANT_PB]);
+        return {in.q - out.q, in.dq - out.dq};
+    }
+    // Line pressures where the flows balance the hold valve flows, CVAP21
+    // held at q_cvap21; pla, plb in: the guesses, out: the roots.
+    void solve(double q_cvap21, double p_floor, double &pla, double &plb) const {
         const double oa = open_a(), ob = open_b();
-        pla = solve_node([&](double pl) {
-            return net_a(pl, oa) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HA], pl, pA), pl, pA);
-        }, s[SVSDP_PLANT_PLA], p_floor);
-        plb = solve_node([&](double pl) {
-            return net_b(pl, ob) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HB], pl, pB), pl, pB);
-        }, s[SVSDP_PLANT_PLB], p_floor);
+        pla = solve_line([&](double pl) { return balance_a(pl, oa, q_cvap21, 0.0); }, pla, p_floor);
+        plb = solve_line([&](double pl) { return balance_b(pl, ob); }, plb, p_floor);
     }
 };
 
@@ -153,10 +240,11 @@ double vapour_floor(const svsdp_plant_params_t &p) {
 // Right-hand side for the RK4 part; the manifold pressure is held (its
 // derivative is 0 here) and so is the CVAP21 flow q_cvap21 from the manifold
 // solve. With load-hold valves the two line nodes are solved at every
-// evaluation (algebraic: no volume of their own). When out is given, every
-// flow and force is written to it.
+// evaluation (algebraic: no volume of their own), from the guesses in
+// lines[2] (pLA, pLB), which are replaced by the roots. When out is given,
+// every flow and force is written to it.
 void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
-                double q_cvap21, State &ds, svsdp_plant_outputs_t *out) {
+                double q_cvap21, State &ds, svsdp_plant_outputs_t *out, double lines_pl[2]) {
     const svsdp_plant_params_t &p = m.p;
     const double x = s[SVSDP_PLANT_X], v = s[SVSDP_PLANT_V];
     const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB], pm2 = s[SVSDP_PLANT_PM2];
@@ -165,14 +253,16 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const double Ap = m.area_a_m2, Ar = m.area_b_m2;
     const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
 
-    const Lines lines{m, s, q_cvap21};
+    const Lines lines{m, s};
     double pla = pA, plb = pB;
-    if (hold) lines.solve(vapour_floor(p), pla, plb);
+    if (hold) {
+        lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1]);
+        pla = lines_pl[0];
+        plb = lines_pl[1];
+    }
     const double open_a = lines.open_a(), open_b = lines.open_b();
-    const double hold_open_a = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA) : 1.0;
-    const double hold_open_b = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB) : 1.0;
-    const double q_into_a = hold ? hold_flow(p, hold_open_a, pla, pA) : lines.net_a(pA, open_a);
-    const double q_into_b = hold ? hold_flow(p, hold_open_b, plb, pB) : lines.net_b(pB, open_b);
+    const double q_into_a = hold ? hold_flow(p, s[SVSDP_PLANT_HA], pla, pA).q : lines.net_a<false>(pA, open_a, q_cvap21, 0.0).q;
+    const double q_into_b = hold ? hold_flow(p, s[SVSDP_PLANT_HB], plb, pB).q : lines.net_b<false>(pB, open_b).q;
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
@@ -239,8 +329,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->q_acvb_m3ps = svsdp::check_flow(p, pT - plb);
     out->q_rva_m3ps = svsdp::relief_flow(p, pla - pT);
     out->q_rvb_m3ps = svsdp::relief_flow(p, plb - pT);
-    out->q_av_m3ps = lines.valve_flow(open_a, pla);
-    out->q_bv_m3ps = lines.valve_flow(open_b, plb);
+    out->q_av_m3ps = lines.valve_flow<false>(open_a, pla).q;
+    out->q_bv_m3ps = lines.valve_flow<false>(open_b, plb).q;
     out->q_leak_ab_m3ps = q_leak;
     out->valve_a_opening = open_a;
     out->valve_b_opening = open_b;
@@ -257,8 +347,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->p_line_b_Pa = plb;
     out->q_hold_a_m3ps = q_into_a;
     out->q_hold_b_m3ps = q_into_b;
-    out->hold_a_opening = hold_open_a;
-    out->hold_b_opening = hold_open_b;
+    out->hold_a_opening = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA) : 1.0;
+    out->hold_b_opening = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB) : 1.0;
     const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
     out->p_pilot_a_Pa = pocv ? s[SVSDP_PLANT_HA] : 0.0;
     out->p_pilot_b_Pa = pocv ? s[SVSDP_PLANT_HB] : 0.0;
@@ -268,42 +358,66 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->end_stop_contact = f_stop != 0.0 ? 1 : 0;
 }
 
-// Backward Euler for the P2 manifold node with pA and w held (docs
-// "Integration", step 1). The bulk modulus is taken at the start of the step,
-// which makes the residual strictly increasing in p: a bracketed Newton
-// iteration then always converges to the unique root.
-double solve_manifold(const svsdp_plant_model_t &m, double pm2, double pA, double w, double dt,
-                      double p_floor) {
-    const svsdp_plant_params_t &p = m.p;
-    const double pT = p.tank_pressure_Pa;
-    const double c = svsdp::bulk_modulus(m, pm2) / p.manifold_volume_p2_m3 * dt;
-    const double q_pump0 = p.p2_displacement_m3prad * w;
-    auto q_net = [&](double q) {
-        return q_pump0 - p.p2_leakage_m3psPa * (q - pT) + svsdp::check_flow(p, pT - q) -
-               svsdp::check_flow(p, q - pA);
-    };
-    const double euler = pm2 + c * q_net(pm2);
-    double lo = std::min(pm2, euler), hi = std::max(pm2, euler);
-    lo = std::max(lo, p_floor);
-    if (hi <= lo) return lo;
-    double q = std::clamp(euler, lo, hi);
-    for (int i = 0; i < 40; ++i) {
-        const double g = q - pm2 - c * q_net(q);
-        if (g > 0.0) hi = q; else lo = q;
-        const double dg = 1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, pT - q) +
-                                     svsdp::check_flow_slope(p, q - pA));
-        double next = q - g / dg;
-        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-        if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
-        q = next;
+// Backward Euler for the P2 manifold node with its port pressure (pA, or
+// line A with hold valves) and w held (docs "Integration", step 1). The bulk
+// modulus is taken at the start of the step, which makes the residual
+// strictly increasing in p: a bracketed Newton iteration then always
+// converges to the unique root. Made once per step (the bulk modulus with
+// it); solve() may be called for several port pressures.
+struct Manifold {
+    const svsdp_plant_model_t &m;
+    double pm2, w, p_floor, c;
+
+    Manifold(const svsdp_plant_model_t &model, double pm2_0, double w0, double dt, double floor)
+        : m(model), pm2(pm2_0), w(w0), p_floor(floor),
+          c(svsdp::bulk_modulus(model, pm2_0) / model.p.manifold_volume_p2_m3 * dt) {}
+
+    // The manifold pressure at the end of the step against p_port; with
+    // dpm_dport, also its slope against p_port (implicit in the residual).
+    double solve(double p_port, double *dpm_dport = nullptr) const {
+        const double q = root(p_port);
+        if (dpm_dport) {
+            const svsdp_plant_params_t &p = m.p;
+            const double port = c * svsdp::check_flow_slope(p, q - p_port);
+            *dpm_dport = q > p_floor
+                ? port / (1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, p.tank_pressure_Pa - q)) + port)
+                : 0.0;
+        }
+        return q;
     }
-    return q;
-}
+
+    double root(double pA) const {
+        const svsdp_plant_params_t &p = m.p;
+        const double pT = p.tank_pressure_Pa;
+        const double q_pump0 = p.p2_displacement_m3prad * w;
+        auto q_net = [&](double q) {
+            return q_pump0 - p.p2_leakage_m3psPa * (q - pT) + svsdp::check_flow(p, pT - q) -
+                   svsdp::check_flow(p, q - pA);
+        };
+        const double euler = pm2 + c * q_net(pm2);
+        double lo = std::min(pm2, euler), hi = std::max(pm2, euler);
+        lo = std::max(lo, p_floor);
+        if (hi <= lo) return lo;
+        double q = std::clamp(euler, lo, hi);
+        for (int i = 0; i < 40; ++i) {
+            const double g = q - pm2 - c * q_net(q);
+            if (g > 0.0) hi = q; else lo = q;
+            const double dg = 1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, pT - q) +
+                                         svsdp::check_flow_slope(p, q - pA));
+            double next = q - g / dg;
+            if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+            if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
+            q = next;
+        }
+        return q;
+    }
+};
 
 void finish_outputs(const svsdp_plant_model_t &m, svsdp_plant_state_t &st, const State &s,
                     const Held &h, double q_cvap21) {
     State ds;
-    derivative(m, s, h, q_cvap21, ds, &st.out);
+    double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
+    derivative(m, s, h, q_cvap21, ds, &st.out, lines_pl);
     st.out.t_s = st.t_s;
     st.out.speed_ref_clamped = h.speed_clamped ? 1 : 0;
     st.out.valve_cmd_clamped = h.valve_clamped ? 1 : 0;
@@ -369,28 +483,31 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     // solution inside it); solving the manifold against last step's line
     // pressure made a shut line A swing between relief and tank.
     const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
-    const double w0 = s[SVSDP_PLANT_W];
-    auto manifold_at = [&](double p_port) {
-        return solve_manifold(*model, s[SVSDP_PLANT_PM2], p_port, w0, dt_s, p_floor);
-    };
+    const Manifold manifold(*model, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_W], dt_s, p_floor);
     if (hold) {
-        const double open_a = svsdp::valve_opening(p, s[SVSDP_PLANT_YA]);
-        const double pA = s[SVSDP_PLANT_PA], h_a = s[SVSDP_PLANT_HA];
-        s[SVSDP_PLANT_PLA] = solve_node([&](double pl) {
-            const double qc = svsdp::check_flow(p, manifold_at(pl) - pl);
-            return Lines{*model, s, qc}.net_a(pl, open_a) - hold_flow(p, hold_opening(p, h_a, pl, pA), pl, pA);
+        // Newton on line A with the manifold's solution (and its slope)
+        // inside: CVAP21's flow moves with the line on both of its ports
+        const Lines lines{*model, s};
+        const double open_a = lines.open_a();
+        s[SVSDP_PLANT_PLA] = solve_line([&](double pl) {
+            double dpm;
+            const double dp = manifold.solve(pl, &dpm) - pl;
+            return lines.balance_a(pl, open_a, svsdp::check_flow(p, dp),
+                                   svsdp::check_flow_slope(p, dp) * (dpm - 1.0));
         }, s[SVSDP_PLANT_PLA], p_floor);
     }
     const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
-    const double pm2 = manifold_at(p_port_a);
+    const double pm2 = manifold.solve(p_port_a);
     const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
+    // each stage's line solve starts from the last stage's roots
+    double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
     State k1, k2, k3, k4;
-    derivative(*model, s, h, q_cvap21, k1, nullptr);
-    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr);
-    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr);
-    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr);
+    derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl);
+    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl);
+    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl);
+    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl);
     s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 
     if (!s.allFinite()) return SVSDP_PLANT_E_DIVERGED;
@@ -401,11 +518,12 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
             ++cavitation;
         }
     }
-    // the line pressures at the end of the step: the next manifold solve
-    // and the POCV pilots start from them
+    // the line pressures at the end of the step (from the last stage's):
+    // the next manifold solve and the POCV pilots start from them
     if (hold) {
-        const State end = s;
-        Lines{*model, end, q_cvap21}.solve(p_floor, s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]);
+        Lines{*model, s}.solve(q_cvap21, p_floor, lines_pl[0], lines_pl[1]);
+        s[SVSDP_PLANT_PLA] = lines_pl[0];
+        s[SVSDP_PLANT_PLB] = lines_pl[1];
     } else {
         s[SVSDP_PLANT_PLA] = s[SVSDP_PLANT_PA];
         s[SVSDP_PLANT_PLB] = s[SVSDP_PLANT_PB];
