@@ -43,11 +43,15 @@ inline double check_opening(const svsdp_plant_params_t &p, double dp) {
     return z * z * (3.0 - 2.0 * z);
 }
 
-// d(check_opening)/d(dp).
-inline double check_opening_slope(const svsdp_plant_params_t &p, double dp) {
+// check_opening and its slope d/d(dp) (for the line-node Newton solves).
+inline double check_opening(const svsdp_plant_params_t &p, double dp, double &slope) {
     const double span = p.check_full_open_pressure_Pa - p.check_cracking_pressure_Pa;
     const double z = (dp - p.check_cracking_pressure_Pa) / span;
-    return z > 0.0 && z < 1.0 ? 6.0 * z * (1.0 - z) / span : 0.0;
+    slope = 0.0;
+    if (z <= 0.0) return 0.0;
+    if (z >= 1.0) return 1.0;
+    slope = 6.0 * z * (1.0 - z) / span;
+    return z * z * (3.0 - 2.0 * z);
 }
 
 // Check valve flow inlet -> outlet for dp = p_in - p_out; never negative.
@@ -67,6 +71,23 @@ inline double check_flow_slope(const svsdp_plant_params_t &p, double dp) {
     const double s = z * z * (3.0 - 2.0 * z);
     const double ds = 6.0 * z * (1.0 - z) / span;
     return p.check_flow_coefficient * (ds * r + s * 0.5 / r);
+}
+
+// check_flow and check_flow_slope at once (the same values, one root).
+inline double check_flow(const svsdp_plant_params_t &p, double dp, double &slope) {
+    slope = 0.0;
+    if (dp <= p.check_cracking_pressure_Pa) return 0.0;
+    const double span = p.check_full_open_pressure_Pa - p.check_cracking_pressure_Pa;
+    const double z = (dp - p.check_cracking_pressure_Pa) / span;
+    const double r = std::sqrt(dp);
+    if (z >= 1.0) {
+        slope = p.check_flow_coefficient * 0.5 / r;
+        return p.check_flow_coefficient * r;
+    }
+    const double s = z * z * (3.0 - 2.0 * z);
+    const double ds = 6.0 * z * (1.0 - z) / span;
+    slope = p.check_flow_coefficient * (ds * r + s * 0.5 / r);
+    return p.check_flow_coefficient * s * r;
 }
 
 // Relief valve flow to tank for dp = p - pT.

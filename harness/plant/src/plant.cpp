@@ -88,84 +88,140 @@ struct Flow {
 // Line-node root (f strictly decreasing, as for solve_node) by Newton's
 // method on the net inflow and its slope, started at the caller's guess:
 // the last solution (the previous stage's or step's line pressure), so that
-// two or three samples usually do. Each sample narrows a bracket (f > 0: the
+// one to three samples usually do. Each sample narrows a bracket (f > 0: the
 // root lies above); a Newton step that leaves it is replaced by the
-// bisection, one below the floor by the floor itself. Converged when the step
-// is below 1e-9 relative (solve_node's bracket width); f' = 0 (no leakage,
-// every valve shut) or no convergence in 12 samples hands over to
-// solve_node from the last sample.
-template <class F>
-double solve_line(F f, double guess, double p_floor) {
-    double x = std::max(guess, p_floor);
-    double lo = p_floor, hi = 1e9;
+// bisection, one below the floor by the floor itself. Converged when the
+// Newton step is below 1e-6 relative, the manifold solve's rule: the
+// iteration converges quadratically, so the error left after that step is
+// of the order of the step squared over the pressure scale of the laws' bends
+// (0.2 bar laminar region, 1.5 bar check valve ramp): at 100 bar a 10 Pa step
+// leaves some mPa, below solve_node's bracket of 1e-9 relative (at the relief
+// valve's kink, up to the step itself). f' = 0 (no leakage, every
+// valve shut) or no convergence in 12 samples hands over to solve_node from
+// the last sample. One sample at a time (take), so that the two lines'
+// iterations can run side by side (solve_lines).
+struct NewtonLine {
+    static constexpr int max_samples = 12;
+    double x, lo, hi;
+    const double p_floor;
     bool has_lo = false, has_hi = false;
-    for (int i = 0; i < 12; ++i) {
-        const Flow e = f(x);
-        if (e.q == 0.0) return x;
+    enum { RUNNING, DONE, STUCK } state = RUNNING;
+    int samples = 0;
+
+    NewtonLine(double guess, double floor) : x(std::max(guess, floor)), lo(floor), hi(1e9), p_floor(floor) {}
+    bool running() const { return state == RUNNING; }
+
+    // the sample e = f(x), f'(x): x moves to the next iterate (or the root)
+    void take(const Flow &e) {
+        ++samples;
+        if (e.q == 0.0) return finish(x);
         if (e.q > 0.0) {
             lo = x;
             has_lo = true;
         } else {
-            if (x <= p_floor) return p_floor;   // outflow wins at the floor (cavitation)
+            if (x <= p_floor) return finish(p_floor);   // outflow wins at the floor (cavitation)
             hi = x;
             has_hi = true;
         }
-        if (!(e.dq < 0.0)) break;
-        const double tol = 1e-9 * (1.0 + std::fabs(x));
+        if (!(e.dq < 0.0)) return stuck();
+        const double tol = 1e-6 * (1.0 + std::fabs(x));
         double next = x - e.q / e.dq;
-        if (std::fabs(next - x) <= tol) return next;
+        if (std::fabs(next - x) <= tol) return finish(next);
         if (!(next > lo && next < hi)) {
             if (has_lo && has_hi) {
-                if (hi - lo <= tol) return 0.5 * (lo + hi);
+                if (hi - lo <= tol) return finish(0.5 * (lo + hi));
                 next = 0.5 * (lo + hi);
             } else if (next <= p_floor) {
                 next = p_floor;
             } else {
-                break;   // above 1e9 or not a number
+                return stuck();   // above 1e9 or not a number
             }
         }
         x = next;
+        if (samples >= max_samples) stuck();
     }
-    return solve_node([&](double pl) { return f(pl).q; }, x, p_floor);
-}
-
-// Opening of a load-hold valve, 1, from its state h. PVLH: h is the spool.
-// POCV: a check valve (free flow line -> chamber) that the pilot also opens
-// once ratio * (p_pilot - pT) beats the chamber pressure on the seat; h is
-// the pilot pressure, the other line's pressure behind the pilot piston's
-// lag (without it the two valves pilot each other within one step and
-// chatter). slope: d(opening)/d(p_line).
-double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch, double &slope) {
-    slope = 0.0;
-    if (p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH) {
-        const double spool = h;
-        // a seat valve: shut (no leakage) until the spool has travelled the overlap
-        const double overlap = p.hold_valve_seat_overlap;
-        return std::clamp((spool - overlap) / (1.0 - overlap), 0.0, 1.0);
+    void finish(double root) {
+        x = root;
+        state = DONE;
     }
-    const double pT = p.tank_pressure_Pa;
-    const double piloted = svsdp::check_opening(p, p.hold_pilot_ratio * (h - pT) - (p_ch - pT));
-    const double free = svsdp::check_opening(p, p_line - p_ch);
-    if (free < piloted) return piloted;
-    slope = svsdp::check_opening_slope(p, p_line - p_ch);
-    return free;
+    void stuck() { state = STUCK; }
+
+    // the root: after DONE, x; else the bracketing solver from x
+    template <class F>
+    double root(F f) const {
+        return state == DONE ? x : solve_node([&](double pl) { return f(pl).q; }, x, p_floor);
+    }
+};
+
+template <class F>
+double solve_line(F f, double guess, double p_floor) {
+    NewtonLine n(guess, p_floor);
+    while (n.running()) n.take(f(n.x));
+    return n.root(f);
 }
 
-double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
-    double slope;
-    return hold_opening(p, h, p_line, p_ch, slope);
+// Both lines' roots, their Newton samples interleaved (the two iterations
+// are independent: their latencies overlap).
+template <class FA, class FB>
+void solve_lines(FA fa, FB fb, double p_floor, double &pla, double &plb) {
+    NewtonLine a(pla, p_floor), b(plb, p_floor);
+    while (a.running() || b.running()) {
+        if (a.running()) a.take(fa(a.x));
+        if (b.running()) b.take(fb(b.x));
+    }
+    pla = a.root(fa);
+    plb = b.root(fb);
 }
 
-// Flow line -> chamber through the hold valve in state h, and its slope.
-Flow hold_flow(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
-    double d_open;
-    const double opening = hold_opening(p, h, p_line, p_ch, d_open);
-    if (!(opening > 0.0)) return {0.0, 0.0};
-    double d_root;
-    const double root = svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa, d_root);
-    const double k = p.hold_valve_flow_coefficient;
-    return {k * opening * root, k * (d_open * root + opening * d_root)};
-}
+// A load-hold valve in state h in front of a chamber at p_ch, against its
+// line pressure (the states are held within a line solve). PVLH: h is the
+// spool. POCV: a check valve (free flow line -> chamber) that the pilot also
+// opens once ratio * (p_pilot - pT) beats the chamber pressure on the seat;
+// h is the pilot pressure, the other line's pressure behind the pilot
+// piston's lag (without it the two valves pilot each other within one step
+// and chatter).
+struct HoldValve {
+    const svsdp_plant_params_t &p;
+    const double p_ch;
+    double fixed;   // PVLH: the opening; POCV: the pilot's opening
+    const bool pocv;
+
+    HoldValve(const svsdp_plant_params_t &params, double h, double p_chamber)
+        : p(params), p_ch(p_chamber), pocv(params.load_hold_concept == SVSDP_PLANT_HOLD_POCV) {
+        if (pocv) {
+            const double pT = p.tank_pressure_Pa;
+            fixed = svsdp::check_opening(p, p.hold_pilot_ratio * (h - pT) - (p_ch - pT));
+        } else {
+            // a seat valve: shut (no leakage) until the spool has travelled the overlap
+            const double spool = h, overlap = p.hold_valve_seat_overlap;
+            fixed = std::clamp((spool - overlap) / (1.0 - overlap), 0.0, 1.0);
+        }
+    }
+    // the opening, 1, and its slope against the line pressure
+    double opening(double p_line, double &slope) const {
+        slope = 0.0;
+        if (!pocv) return fixed;
+        double free_slope;
+        const double free = svsdp::check_opening(p, p_line - p_ch, free_slope);
+        if (free < fixed) return fixed;
+        slope = free_slope;
+        return free;
+    }
+    double opening(double p_line) const {
+        double slope;
+        return opening(p_line, slope);
+    }
+    // flow line -> chamber and its slope against the line pressure
+    Flow flow(double p_line) const {
+        double d_open;
+        const double open = opening(p_line, d_open);
+        if (!(open > 0.0)) return {0.0, 0.0};
+        double d_root;
+        const double root = svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa, d_root);
+        const double k = p.hold_valve_flow_coefficient;
+        return {k * open * root, k * (d_open * root + open * d_root)};
+    }
+};
 
 // The manifold-side flows of each chamber's line at line pressure pl: what
 // reaches the chamber directly without hold valves, or flows through the
@@ -213,23 +269,24 @@ struct Lines {
         return {q, -p.p3_leakage_m3psPa - svsdp::check_flow_slope(p, pT - pl) - bv.dq -
                        svsdp::relief_flow_slope(p, pl - pT)};
     }
-    // net inflow of each line node less its hold valve flow
-    Flow balance_a(double pl, double open, double qc, double dqc) const {
-        const Flow in = net_a(pl, open, qc, dqc);
-        const Flow out = hold_flow(m.p, s[SVSDP_PLANT_HA], pl, s[SVSDP_PLANT_PA]);
+    HoldValve hold_a() const { return {m.p, s[SVSDP_PLANT_HA], s[SVSDP_PLANT_PA]}; }
+    HoldValve hold_b() const { return {m.p, s[SVSDP_PLANT_HB], s[SVSDP_PLANT_PB]}; }
+    // net inflow of each line node less its hold valve's flow
+    Flow balance_a(const HoldValve &hv, double pl, double open, double qc, double dqc) const {
+        const Flow in = net_a(pl, open, qc, dqc), out = hv.flow(pl);
         return {in.q - out.q, in.dq - out.dq};
     }
-    Flow balance_b(double pl, double open) const {
-        const Flow in = net_b(pl, open);
-        const Flow out = hold_flow(m.p, s[SVSDP_PLANT_HB], pl, s[SVSDP_PLANT_PB]);
+    Flow balance_b(const HoldValve &hv, double pl, double open) const {
+        const Flow in = net_b(pl, open), out = hv.flow(pl);
         return {in.q - out.q, in.dq - out.dq};
     }
     // Line pressures where the flows balance the hold valve flows, CVAP21
     // held at q_cvap21; pla, plb in: the guesses, out: the roots.
     void solve(double q_cvap21, double p_floor, double &pla, double &plb) const {
         const double oa = open_a(), ob = open_b();
-        pla = solve_line([&](double pl) { return balance_a(pl, oa, q_cvap21, 0.0); }, pla, p_floor);
-        plb = solve_line([&](double pl) { return balance_b(pl, ob); }, plb, p_floor);
+        const HoldValve ha = hold_a(), hb = hold_b();
+        solve_lines([&](double pl) { return balance_a(ha, pl, oa, q_cvap21, 0.0); },
+                    [&](double pl) { return balance_b(hb, pl, ob); }, p_floor, pla, plb);
     }
 };
 
@@ -239,12 +296,14 @@ double vapour_floor(const svsdp_plant_params_t &p) {
 
 // Right-hand side for the RK4 part; the manifold pressure is held (its
 // derivative is 0 here) and so is the CVAP21 flow q_cvap21 from the manifold
-// solve. With load-hold valves the two line nodes are solved at every
-// evaluation (algebraic: no volume of their own), from the guesses in
-// lines[2] (pLA, pLB), which are replaced by the roots. When out is given,
-// every flow and force is written to it.
-void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
-                double q_cvap21, State &ds, svsdp_plant_outputs_t *out, double lines_pl[2]) {
+// solve. With load-hold valves the two line nodes (algebraic: no volume of
+// their own) are solved at every evaluation, from the guesses in
+// lines_pl[2] (pLA, pLB), which are replaced by the roots; with solved,
+// lines_pl already holds the roots for s (the stored lines at the start and
+// the end of a step: see step_core). When out is given, every flow and force
+// is written to it.
+void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, double q_cvap21,
+                State &ds, svsdp_plant_outputs_t *out, double lines_pl[2], bool solved) {
     const svsdp_plant_params_t &p = m.p;
     const double x = s[SVSDP_PLANT_X], v = s[SVSDP_PLANT_V];
     const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB], pm2 = s[SVSDP_PLANT_PM2];
@@ -256,13 +315,13 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const Lines lines{m, s};
     double pla = pA, plb = pB;
     if (hold) {
-        lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1]);
+        if (!solved) lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1]);
         pla = lines_pl[0];
         plb = lines_pl[1];
     }
     const double open_a = lines.open_a(), open_b = lines.open_b();
-    const double q_into_a = hold ? hold_flow(p, s[SVSDP_PLANT_HA], pla, pA).q : lines.net_a<false>(pA, open_a, q_cvap21, 0.0).q;
-    const double q_into_b = hold ? hold_flow(p, s[SVSDP_PLANT_HB], plb, pB).q : lines.net_b<false>(pB, open_b).q;
+    const double q_into_a = hold ? lines.hold_a().flow(pla).q : lines.net_a<false>(pA, open_a, q_cvap21, 0.0).q;
+    const double q_into_b = hold ? lines.hold_b().flow(plb).q : lines.net_b<false>(pB, open_b).q;
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
@@ -347,8 +406,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->p_line_b_Pa = plb;
     out->q_hold_a_m3ps = q_into_a;
     out->q_hold_b_m3ps = q_into_b;
-    out->hold_a_opening = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA) : 1.0;
-    out->hold_b_opening = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB) : 1.0;
+    out->hold_a_opening = hold ? lines.hold_a().opening(pla) : 1.0;
+    out->hold_b_opening = hold ? lines.hold_b().opening(plb) : 1.0;
     const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
     out->p_pilot_a_Pa = pocv ? s[SVSDP_PLANT_HA] : 0.0;
     out->p_pilot_b_Pa = pocv ? s[SVSDP_PLANT_HB] : 0.0;
@@ -400,10 +459,12 @@ struct Manifold {
         if (hi <= lo) return lo;
         double q = std::clamp(euler, lo, hi);
         for (int i = 0; i < 40; ++i) {
-            const double g = q - pm2 - c * q_net(q);
+            double d_cvt2, d_cvap21;   // the flows and their slopes from one root each
+            const double q_cvt2 = svsdp::check_flow(p, pT - q, d_cvt2);
+            const double q_cvap21 = svsdp::check_flow(p, q - pA, d_cvap21);
+            const double g = q - pm2 - c * (q_pump0 - p.p2_leakage_m3psPa * (q - pT) + q_cvt2 - q_cvap21);
             if (g > 0.0) hi = q; else lo = q;
-            const double dg = 1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, pT - q) +
-                                         svsdp::check_flow_slope(p, q - pA));
+            const double dg = 1.0 + c * (p.p2_leakage_m3psPa + d_cvt2 + d_cvap21);
             double next = q - g / dg;
             if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
             if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
@@ -417,7 +478,7 @@ void finish_outputs(const svsdp_plant_model_t &m, svsdp_plant_state_t &st, const
                     const Held &h, double q_cvap21) {
     State ds;
     double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
-    derivative(m, s, h, q_cvap21, ds, &st.out, lines_pl);
+    derivative(m, s, h, q_cvap21, ds, &st.out, lines_pl, true);
     st.out.t_s = st.t_s;
     st.out.speed_ref_clamped = h.speed_clamped ? 1 : 0;
     st.out.valve_cmd_clamped = h.valve_clamped ? 1 : 0;
@@ -448,19 +509,24 @@ extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_s
     s[SVSDP_PLANT_PA] = pA_Pa;
     s[SVSDP_PLANT_PB] = pB_Pa;
     s[SVSDP_PLANT_PM2] = p.tank_pressure_Pa;
-    s[SVSDP_PLANT_PLA] = pA_Pa;  // lines start at their chamber's pressure,
-    s[SVSDP_PLANT_PLB] = pB_Pa;  // PVLH valves open
-    // PVLH spools open; POCV pilots at the other line's pressure
+    s[SVSDP_PLANT_PLA] = pA_Pa;  // without hold valves the lines are the chambers
+    s[SVSDP_PLANT_PLB] = pB_Pa;
+    // PVLH spools open; POCV pilots at the other chamber's pressure
     const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
     s[SVSDP_PLANT_HA] = pocv ? pB_Pa : 1.0;
     s[SVSDP_PLANT_HB] = pocv ? pA_Pa : 1.0;
+    const double q_cvap21 = svsdp::check_flow(p, s[SVSDP_PLANT_PM2] - pA_Pa);
+    if (p.load_hold_concept != SVSDP_PLANT_HOLD_NONE) {
+        // the lines' roots from their chambers' pressures: a step starts from solved lines
+        Lines{*model, s}.solve(q_cvap21, p_floor, s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]);
+    }
     state->t_s = 0.0;
     state->steps = 0;
     state->cavitation_events = 0;
     Eigen::Map<State>(state->s) = s;
     const svsdp_plant_inputs_t rest = {0.0, 0.0, 0.0, 0.0, 1.0, 1.0};
     const Held h = hold_inputs(p, rest);
-    finish_outputs(*model, *state, s, h, svsdp::check_flow(p, s[SVSDP_PLANT_PM2] - pA_Pa));
+    finish_outputs(*model, *state, s, h, q_cvap21);
     return SVSDP_PLANT_OK;
 }
 
@@ -489,11 +555,11 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
         // inside: CVAP21's flow moves with the line on both of its ports
         const Lines lines{*model, s};
         const double open_a = lines.open_a();
+        const HoldValve hold_a = lines.hold_a();
         s[SVSDP_PLANT_PLA] = solve_line([&](double pl) {
-            double dpm;
-            const double dp = manifold.solve(pl, &dpm) - pl;
-            return lines.balance_a(pl, open_a, svsdp::check_flow(p, dp),
-                                   svsdp::check_flow_slope(p, dp) * (dpm - 1.0));
+            double dpm, dq_cv;
+            const double q_cv = svsdp::check_flow(p, manifold.solve(pl, &dpm) - pl, dq_cv);
+            return lines.balance_a(hold_a, pl, open_a, q_cv, dq_cv * (dpm - 1.0));
         }, s[SVSDP_PLANT_PLA], p_floor);
     }
     const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
@@ -501,13 +567,17 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
-    // each stage's line solve starts from the last stage's roots
+    // The first stage's lines are the stored ones: line A was just solved
+    // with the manifold (the same balance with this q_cvap21), line B at the
+    // end of the last step or by the reset (its balance sees neither the
+    // manifold nor line A). Each later stage's solve starts from the last
+    // stage's roots.
     double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
     State k1, k2, k3, k4;
-    derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl);
-    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl);
-    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl);
-    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl);
+    derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl, true);
+    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl, false);
+    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl, false);
+    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl, false);
     s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 
     if (!s.allFinite()) return SVSDP_PLANT_E_DIVERGED;
