@@ -466,8 +466,10 @@ struct Manifold {
             if (g > 0.0) hi = q; else lo = q;
             const double dg = 1.0 + c * (p.p2_leakage_m3psPa + d_cvt2 + d_cvap21);
             double next = q - g / dg;
-            if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+            // converged (before the bracket test: at the root the step can be
+            // below the last digit, next == q on the bracket's end)
             if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
+            if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
             q = next;
         }
         return q;
