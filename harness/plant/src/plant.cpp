@@ -2,6 +2,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "components.hpp"
 #include "svsdp_plant.h"
@@ -431,21 +432,20 @@ struct Manifold {
         : m(model), pm2(pm2_0), w(w0), p_floor(floor),
           c(svsdp::bulk_modulus(model, pm2_0) / model.p.manifold_volume_p2_m3 * dt) {}
 
-    // The manifold pressure at the end of the step against p_port; with
-    // dpm_dport, also its slope against p_port (implicit in the residual).
-    double solve(double p_port, double *dpm_dport = nullptr) const {
-        const double q = root(p_port);
-        if (dpm_dport) {
-            const svsdp_plant_params_t &p = m.p;
-            const double port = c * svsdp::check_flow_slope(p, q - p_port);
-            *dpm_dport = q > p_floor
-                ? port / (1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, p.tank_pressure_Pa - q)) + port)
-                : 0.0;
-        }
-        return q;
+    // The slope of the root q against the port pressure (implicit in the
+    // residual), given the CVAP21 slope d_cvap21 at q - p_port.
+    double port_slope(double q, double d_cvap21) const {
+        if (!(q > p_floor)) return 0.0;
+        const double port = c * d_cvap21;
+        return port / (1.0 + c * (m.p.p2_leakage_m3psPa +
+                                  svsdp::check_flow_slope(m.p, m.p.tank_pressure_Pa - q)) + port);
     }
 
-    double root(double pA) const {
+    // The manifold pressure at the end of the step against the port
+    // pressure pA; the Newton iteration starts at the backward-Euler
+    // predictor, or at start when given (a nearby port's root: the line-A
+    // solve).
+    double root(double pA, double start = std::numeric_limits<double>::quiet_NaN()) const {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
         const double q_pump0 = p.p2_displacement_m3prad * w;
@@ -457,7 +457,7 @@ struct Manifold {
         double lo = std::min(pm2, euler), hi = std::max(pm2, euler);
         lo = std::max(lo, p_floor);
         if (hi <= lo) return lo;
-        double q = std::clamp(euler, lo, hi);
+        double q = std::clamp(std::isnan(start) ? euler : start, lo, hi);
         for (int i = 0; i < 40; ++i) {
             double d_cvt2, d_cvap21;   // the flows and their slopes from one root each
             const double q_cvt2 = svsdp::check_flow(p, pT - q, d_cvt2);
@@ -552,6 +552,7 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     // pressure made a shut line A swing between relief and tank.
     const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
     const Manifold manifold(*model, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_W], dt_s, p_floor);
+    double pm_last = std::numeric_limits<double>::quiet_NaN();
     if (hold) {
         // Newton on line A with the manifold's solution (and its slope)
         // inside: CVAP21's flow moves with the line on both of its ports
@@ -559,13 +560,15 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
         const double open_a = lines.open_a();
         const HoldValve hold_a = lines.hold_a();
         s[SVSDP_PLANT_PLA] = solve_line([&](double pl) {
-            double dpm, dq_cv;
-            const double q_cv = svsdp::check_flow(p, manifold.solve(pl, &dpm) - pl, dq_cv);
-            return lines.balance_a(hold_a, pl, open_a, q_cv, dq_cv * (dpm - 1.0));
+            // each sample's manifold iteration starts from the last one's root
+            pm_last = manifold.root(pl, pm_last);
+            double d_cv;
+            const double q_cv = svsdp::check_flow(p, pm_last - pl, d_cv);
+            return lines.balance_a(hold_a, pl, open_a, q_cv, d_cv * (manifold.port_slope(pm_last, d_cv) - 1.0));
         }, s[SVSDP_PLANT_PLA], p_floor);
     }
     const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
-    const double pm2 = manifold.solve(p_port_a);
+    const double pm2 = manifold.root(p_port_a, pm_last);
     const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
