@@ -575,13 +575,15 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     // The first stage's lines are the stored ones: line A was just solved
     // with the manifold (the same balance with this q_cvap21), line B at the
     // end of the last step or by the reset (its balance sees neither the
-    // manifold nor line A). Each later stage's solve starts from the last
-    // stage's roots.
+    // manifold nor line A). The second and third stages' solves start from
+    // the last stage's roots, the fourth's from the line through the first
+    // and the third (at t and t + dt/2) extrapolated to t + dt.
     double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
     State k1, k2, k3, k4;
     derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl, true);
     derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl, false);
     derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl, false);
+    for (int i : {0, 1}) lines_pl[i] = 2.0 * lines_pl[i] - s[SVSDP_PLANT_PLA + i];
     derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl, false);
     s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 
