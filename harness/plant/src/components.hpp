@@ -9,16 +9,57 @@
 
 namespace svsdp {
 
-// Effective bulk modulus with entrained air; p_Pa gauge. The power
-// (pabs/p_atm)^(1/kappa) is written as exp(log()/kappa): the same value,
-// and the hottest call of the step.
-inline double bulk_modulus(const svsdp_plant_model_t &m, double p_Pa) {
+// The entrained air's expansion (pabs/p_atm)^(1/kappa) at p_Pa (gauge),
+// written as exp(log()/kappa): the same value, and the hottest call of the
+// step (AirExpansion below saves most of them).
+inline double air_expansion(const svsdp_plant_model_t &m, double p_Pa) {
+    const double pabs = p_Pa + m.p.atmospheric_pressure_Pa;
+    return std::exp(std::log(pabs / m.p.atmospheric_pressure_Pa) * m.inv_polytropic_index);
+}
+
+// Effective bulk modulus with entrained air at p_Pa (gauge), given the air's
+// expansion there.
+inline double bulk_modulus(const svsdp_plant_model_t &m, double p_Pa, double expansion) {
     const svsdp_plant_params_t &p = m.p;
     const double pabs = p_Pa + p.atmospheric_pressure_Pa;
-    const double expansion = std::exp(std::log(pabs / p.atmospheric_pressure_Pa) * m.inv_polytropic_index);
     const double air = (m.oil_air_ratio * expansion + 1.0) * p.polytropic_index * pabs;
     return air * p.bulk_modulus_oil_Pa / (air + p.bulk_modulus_oil_Pa);
 }
+
+inline double bulk_modulus(const svsdp_plant_model_t &m, double p_Pa) {
+    return bulk_modulus(m, p_Pa, air_expansion(m, p_Pa));
+}
+
+// air_expansion near a reference pressure p0 (a chamber's at the start of a
+// step): e(p) = e(p0) (1 + u)^(1/kappa) with u = (p - p0)/(p0 + p_atm), the
+// power by its binomial series to u^8 (Estrin's scheme) while |u| <= 1/64,
+// where the first term left out is below 1e-18 relative for any kappa >= 1
+// (1/kappa <= 1: the coefficients fall), far below the rounding of
+// exp(log()); beyond, exp(log()) itself. At p0 the value is e(p0) exactly.
+class AirExpansion {
+public:
+    AirExpansion(const svsdp_plant_model_t &m, double p0_Pa)
+        : m_(m), p0_(p0_Pa), inv_pabs0_(1.0 / (p0_Pa + m.p.atmospheric_pressure_Pa)),
+          e0_(air_expansion(m, p0_Pa)) {
+        const double k = m.inv_polytropic_index;
+        static constexpr double inv_n[] = {1.0, 1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8};
+        c_[0] = 1.0;   // binomial coefficients (k choose n)
+        for (int n = 1; n <= 8; ++n) c_[n] = c_[n - 1] * (k - (n - 1)) * inv_n[n];
+    }
+    double operator()(double p_Pa) const {
+        const double u = (p_Pa - p0_) * inv_pabs0_;
+        if (!(std::fabs(u) <= 1.0 / 64.0)) return air_expansion(m_, p_Pa);
+        const double u2 = u * u, u4 = u2 * u2;
+        const double q = (c_[1] + c_[2] * u) + (c_[3] + c_[4] * u) * u2 +
+                         ((c_[5] + c_[6] * u) + (c_[7] + c_[8] * u) * u2) * u4;
+        return e0_ + e0_ * (u * q);
+    }
+
+private:
+    const svsdp_plant_model_t &m_;
+    double p0_, inv_pabs0_, e0_;
+    double c_[9];
+};
 
 // Orifice root, laminar below dp_t: dp / (dp^2 + dp_t^2)^(1/4).
 inline double sqrt_reg(double dp, double dp_t) {

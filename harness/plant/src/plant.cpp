@@ -301,10 +301,12 @@ double vapour_floor(const svsdp_plant_params_t &p) {
 // their own) are solved at every evaluation, from the guesses in
 // lines_pl[2] (pLA, pLB), which are replaced by the roots; with solved,
 // lines_pl already holds the roots for s (the stored lines at the start and
-// the end of a step: see step_core). When out is given, every flow and force
-// is written to it.
+// the end of a step: see step_core). The air's expansion in the bulk moduli
+// comes from air[2] (A, B) when given (anchored at the step's start). When
+// out is given, every flow and force is written to it.
 void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, double q_cvap21,
-                State &ds, svsdp_plant_outputs_t *out, double lines_pl[2], bool solved) {
+                State &ds, svsdp_plant_outputs_t *out, double lines_pl[2], bool solved,
+                const svsdp::AirExpansion *air = nullptr) {
     const svsdp_plant_params_t &p = m.p;
     const double x = s[SVSDP_PLANT_X], v = s[SVSDP_PLANT_V];
     const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB], pm2 = s[SVSDP_PLANT_PM2];
@@ -327,7 +329,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, dou
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
     const double VB = p.dead_volume_b_m3 + (p.stroke_m - x) * Ar;
-    const double beta_a = svsdp::bulk_modulus(m, pA), beta_b = svsdp::bulk_modulus(m, pB);
+    const double beta_a = air ? svsdp::bulk_modulus(m, pA, air[0](pA)) : svsdp::bulk_modulus(m, pA);
+    const double beta_b = air ? svsdp::bulk_modulus(m, pB, air[1](pB)) : svsdp::bulk_modulus(m, pB);
 
     const double f_fric = svsdp::friction(p, v);
     const double f_stop = svsdp::end_stop_force(p, x, v);
@@ -477,10 +480,10 @@ struct Manifold {
 };
 
 void finish_outputs(const svsdp_plant_model_t &m, svsdp_plant_state_t &st, const State &s,
-                    const Held &h, double q_cvap21) {
+                    const Held &h, double q_cvap21, const svsdp::AirExpansion *air = nullptr) {
     State ds;
     double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
-    derivative(m, s, h, q_cvap21, ds, &st.out, lines_pl, true);
+    derivative(m, s, h, q_cvap21, ds, &st.out, lines_pl, true, air);
     st.out.t_s = st.t_s;
     st.out.speed_ref_clamped = h.speed_clamped ? 1 : 0;
     st.out.valve_cmd_clamped = h.valve_clamped ? 1 : 0;
@@ -545,6 +548,9 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
 
     State s = Eigen::Map<const State>(state->s);
+    // the chambers' air expansion anchored at the step's start (independent
+    // of the manifold and line solves below, so that the two overlap)
+    const svsdp::AirExpansion air[2] = {{*model, s[SVSDP_PLANT_PA]}, {*model, s[SVSDP_PLANT_PB]}};
     // CVAP21 delivers into line A: the chamber itself without hold valves.
     // Line A has no volume, so with hold valves the manifold and line A are
     // solved together (line A's balance with the manifold's backward-Euler
@@ -580,11 +586,11 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     // and the third (at t and t + dt/2) extrapolated to t + dt.
     double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
     State k1, k2, k3, k4;
-    derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl, true);
-    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl, false);
-    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl, false);
+    derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl, true, air);
+    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl, false, air);
+    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl, false, air);
     for (int i : {0, 1}) lines_pl[i] = 2.0 * lines_pl[i] - s[SVSDP_PLANT_PLA + i];
-    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl, false);
+    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl, false, air);
     s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 
     if (!s.allFinite()) return SVSDP_PLANT_E_DIVERGED;
@@ -609,7 +615,7 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     state->t_s += dt_s;
     state->steps += 1;
     state->cavitation_events += cavitation;
-    if (with_outputs) finish_outputs(*model, *state, s, h, q_cvap21);
+    if (with_outputs) finish_outputs(*model, *state, s, h, q_cvap21, air);
     return SVSDP_PLANT_OK;
 }
 
