@@ -154,6 +154,21 @@ struct NewtonLine {
     }
 };
 
+// A quantity sampled with its slope at the last Newton sample x_at, taken
+// at the root: exact at x_at, linear within a converged step (the error is
+// of the root's own order), recomputed (exact()) when the root lies further
+// (it came from the bracketing solver).
+struct Sampled {
+    double x_at = std::numeric_limits<double>::quiet_NaN();
+    Flow at{0.0, 0.0};
+    template <class E>
+    double at_root(double root, E exact) const {
+        if (root == x_at) return at.q;
+        if (std::fabs(root - x_at) <= 1e-6 * (1.0 + std::fabs(x_at))) return at.q + at.dq * (root - x_at);
+        return exact();
+    }
+};
+
 template <class F>
 double solve_line(F f, double guess, double p_floor) {
     NewtonLine n(guess, p_floor);
@@ -282,12 +297,27 @@ struct Lines {
         return {in.q - out.q, in.dq - out.dq};
     }
     // Line pressures where the flows balance the hold valve flows, CVAP21
-    // held at q_cvap21; pla, plb in: the guesses, out: the roots.
-    void solve(double q_cvap21, double p_floor, double &pla, double &plb) const {
+    // held at q_cvap21; pla, plb in: the guesses, out: the roots. With
+    // q_hold, also the hold valves' flows there (from the last samples).
+    void solve(double q_cvap21, double p_floor, double &pla, double &plb, double *q_hold = nullptr) const {
         const double oa = open_a(), ob = open_b();
         const HoldValve ha = hold_a(), hb = hold_b();
-        solve_lines([&](double pl) { return balance_a(ha, pl, oa, q_cvap21, 0.0); },
-                    [&](double pl) { return balance_b(hb, pl, ob); }, p_floor, pla, plb);
+        Sampled sa, sb;
+        solve_lines([&](double pl) {
+            const Flow in = net_a(pl, oa, q_cvap21, 0.0);
+            sa.x_at = pl;
+            sa.at = ha.flow(pl);
+            return Flow{in.q - sa.at.q, in.dq - sa.at.dq};
+        }, [&](double pl) {
+            const Flow in = net_b(pl, ob);
+            sb.x_at = pl;
+            sb.at = hb.flow(pl);
+            return Flow{in.q - sb.at.q, in.dq - sb.at.dq};
+        }, p_floor, pla, plb);
+        if (q_hold) {
+            q_hold[0] = sa.at_root(pla, [&] { return ha.flow(pla).q; });
+            q_hold[1] = sb.at_root(plb, [&] { return hb.flow(plb).q; });
+        }
     }
 };
 
@@ -317,14 +347,24 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, dou
 
     const Lines lines{m, s};
     double pla = pA, plb = pB;
-    if (hold) {
-        if (!solved) lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1]);
+    const double open_a = lines.open_a(), open_b = lines.open_b();
+    double q_into_a, q_into_b;
+    if (!hold) {
+        q_into_a = lines.net_a<false>(pA, open_a, q_cvap21, 0.0).q;
+        q_into_b = lines.net_b<false>(pB, open_b).q;
+    } else if (solved) {
         pla = lines_pl[0];
         plb = lines_pl[1];
+        q_into_a = lines.hold_a().flow(pla).q;
+        q_into_b = lines.hold_b().flow(plb).q;
+    } else {
+        double q_hold[2];
+        lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1], q_hold);
+        pla = lines_pl[0];
+        plb = lines_pl[1];
+        q_into_a = q_hold[0];
+        q_into_b = q_hold[1];
     }
-    const double open_a = lines.open_a(), open_b = lines.open_b();
-    const double q_into_a = hold ? lines.hold_a().flow(pla).q : lines.net_a<false>(pA, open_a, q_cvap21, 0.0).q;
-    const double q_into_b = hold ? lines.hold_b().flow(plb).q : lines.net_b<false>(pB, open_b).q;
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
@@ -565,16 +605,22 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
         const Lines lines{*model, s};
         const double open_a = lines.open_a();
         const HoldValve hold_a = lines.hold_a();
-        s[SVSDP_PLANT_PLA] = solve_line([&](double pl) {
+        Sampled pm;   // the manifold's root against line A
+        const double pla = solve_line([&](double pl) {
             // each sample's manifold iteration starts from the last one's root
             pm_last = manifold.root(pl, pm_last);
             double d_cv;
             const double q_cv = svsdp::check_flow(p, pm_last - pl, d_cv);
-            return lines.balance_a(hold_a, pl, open_a, q_cv, d_cv * (manifold.port_slope(pm_last, d_cv) - 1.0));
+            const double dpm = manifold.port_slope(pm_last, d_cv);
+            pm.x_at = pl;
+            pm.at = {pm_last, dpm};
+            return lines.balance_a(hold_a, pl, open_a, q_cv, d_cv * (dpm - 1.0));
         }, s[SVSDP_PLANT_PLA], p_floor);
+        s[SVSDP_PLANT_PLA] = pla;
+        pm_last = pm.at_root(pla, [&] { return manifold.root(pla, pm_last); });
     }
     const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
-    const double pm2 = manifold.root(p_port_a, pm_last);
+    const double pm2 = hold ? pm_last : manifold.root(p_port_a);
     const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
