@@ -30,6 +30,17 @@ inline double bulk_modulus(const svsdp_plant_model_t &m, double p_Pa) {
     return bulk_modulus(m, p_Pa, air_expansion(m, p_Pa));
 }
 
+// The binomial coefficients (1/kappa choose n), n = 0..8, of AirExpansion.
+struct AirSeries {
+    double c[9];
+    explicit AirSeries(const svsdp_plant_model_t &m) {
+        const double k = m.inv_polytropic_index;
+        static constexpr double inv_n[] = {1.0, 1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8};
+        c[0] = 1.0;
+        for (int n = 1; n <= 8; ++n) c[n] = c[n - 1] * (k - (n - 1)) * inv_n[n];
+    }
+};
+
 // air_expansion near a reference pressure p0 (a chamber's at the start of a
 // step): e(p) = e(p0) (1 + u)^(1/kappa) with u = (p - p0)/(p0 + p_atm), the
 // power by its binomial series to u^8 (Estrin's scheme) while |u| <= 1/64,
@@ -38,14 +49,9 @@ inline double bulk_modulus(const svsdp_plant_model_t &m, double p_Pa) {
 // exp(log()); beyond, exp(log()) itself. At p0 the value is e(p0) exactly.
 class AirExpansion {
 public:
-    AirExpansion(const svsdp_plant_model_t &m, double p0_Pa)
-        : m_(m), p0_(p0_Pa), inv_pabs0_(1.0 / (p0_Pa + m.p.atmospheric_pressure_Pa)),
-          e0_(air_expansion(m, p0_Pa)) {
-        const double k = m.inv_polytropic_index;
-        static constexpr double inv_n[] = {1.0, 1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8};
-        c_[0] = 1.0;   // binomial coefficients (k choose n)
-        for (int n = 1; n <= 8; ++n) c_[n] = c_[n - 1] * (k - (n - 1)) * inv_n[n];
-    }
+    AirExpansion(const svsdp_plant_model_t &m, const AirSeries &series, double p0_Pa)
+        : m_(m), c_(series.c), p0_(p0_Pa), inv_pabs0_(1.0 / (p0_Pa + m.p.atmospheric_pressure_Pa)),
+          e0_(air_expansion(m, p0_Pa)) {}
     double operator()(double p_Pa) const {
         const double u = (p_Pa - p0_) * inv_pabs0_;
         if (!(std::fabs(u) <= 1.0 / 64.0)) return air_expansion(m_, p_Pa);
@@ -57,8 +63,8 @@ public:
 
 private:
     const svsdp_plant_model_t &m_;
+    const double *c_;
     double p0_, inv_pabs0_, e0_;
-    double c_[9];
 };
 
 // Orifice root, laminar below dp_t: dp / (dp^2 + dp_t^2)^(1/4).

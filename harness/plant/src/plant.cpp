@@ -590,7 +590,8 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     State s = Eigen::Map<const State>(state->s);
     // the chambers' air expansion anchored at the step's start (independent
     // of the manifold and line solves below, so that the two overlap)
-    const svsdp::AirExpansion air[2] = {{*model, s[SVSDP_PLANT_PA]}, {*model, s[SVSDP_PLANT_PB]}};
+    const svsdp::AirSeries series(*model);
+    const svsdp::AirExpansion air[2] = {{*model, series, s[SVSDP_PLANT_PA]}, {*model, series, s[SVSDP_PLANT_PB]}};
     // CVAP21 delivers into line A: the chamber itself without hold valves.
     // Line A has no volume, so with hold valves the manifold and line A are
     // solved together (line A's balance with the manifold's backward-Euler
