@@ -230,7 +230,9 @@ int svsdp_plant_reset(const svsdp_plant_model_t *model,
 
 /* Advance by dt_s (0 < dt_s <= SVSDP_PLANT_MAX_STEP_S) with inputs held constant.
  * Cost: one manifold Newton solve (typ. 3-6 iterations) plus four RK4
- * derivative evaluations; no allocation. On any error the state is left
+ * derivative evaluations; with load-hold valves also Newton solves of the
+ * two line nodes (docs "Integration", "Line nodes": 10-12 samples of
+ * their flow balances per step); no allocation. On any error the state is left
  * unchanged: SVSDP_PLANT_E_INPUT for a NaN/inf input, SVSDP_PLANT_E_STEP for a
  * bad dt_s, SVSDP_PLANT_E_DIVERGED if the result is not finite. */
 int svsdp_plant_step(const svsdp_plant_model_t *model,
