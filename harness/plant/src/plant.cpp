@@ -227,11 +227,15 @@ struct HoldValve {
         double slope;
         return opening(p_line, slope);
     }
-    // flow line -> chamber and its slope against the line pressure
+    // flow line -> chamber and (with Slope) its slope against the line pressure
+    template <bool Slope = true>
     Flow flow(double p_line) const {
         double d_open;
         const double open = opening(p_line, d_open);
         if (!(open > 0.0)) return {0.0, 0.0};
+        if constexpr (!Slope)
+            return {p.hold_valve_flow_coefficient * open *
+                        svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa), 0.0};
         double d_root;
         const double root = svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa, d_root);
         const double k = p.hold_valve_flow_coefficient;
@@ -267,11 +271,12 @@ struct Lines {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
         const Flow av = valve_flow<Slope>(open, pl);
+        double d_acv = 0.0;
+        const double q_acv = Slope ? svsdp::check_flow(p, pT - pl, d_acv) : svsdp::check_flow(p, pT - pl);
         const double q = p.p1_displacement_m3prad * s[SVSDP_PLANT_W] - p.p1_leakage_m3psPa * (pl - pT) + qc +
-                         svsdp::check_flow(p, pT - pl) - av.q - svsdp::relief_flow(p, pl - pT);
+                         q_acv - av.q - svsdp::relief_flow(p, pl - pT);
         if constexpr (!Slope) return {q, 0.0};
-        return {q, -p.p1_leakage_m3psPa + dqc - svsdp::check_flow_slope(p, pT - pl) - av.dq -
-                       svsdp::relief_flow_slope(p, pl - pT)};
+        return {q, -p.p1_leakage_m3psPa + dqc - d_acv - av.dq - svsdp::relief_flow_slope(p, pl - pT)};
     }
     // -P3 + ACVB - BV - RVB, into the chamber B side
     template <bool Slope = true>
@@ -279,11 +284,12 @@ struct Lines {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
         const Flow bv = valve_flow<Slope>(open, pl);
+        double d_acv = 0.0;
+        const double q_acv = Slope ? svsdp::check_flow(p, pT - pl, d_acv) : svsdp::check_flow(p, pT - pl);
         const double q = -(p.p3_displacement_m3prad * s[SVSDP_PLANT_W] + p.p3_leakage_m3psPa * (pl - pT)) +
-                         svsdp::check_flow(p, pT - pl) - bv.q - svsdp::relief_flow(p, pl - pT);
+                         q_acv - bv.q - svsdp::relief_flow(p, pl - pT);
         if constexpr (!Slope) return {q, 0.0};
-        return {q, -p.p3_leakage_m3psPa - svsdp::check_flow_slope(p, pT - pl) - bv.dq -
-                       svsdp::relief_flow_slope(p, pl - pT)};
+        return {q, -p.p3_leakage_m3psPa - d_acv - bv.dq - svsdp::relief_flow_slope(p, pl - pT)};
     }
     HoldValve hold_a() const { return {m.p, s[SVSDP_PLANT_HA], s[SVSDP_PLANT_PA]}; }
     HoldValve hold_b() const { return {m.p, s[SVSDP_PLANT_HB], s[SVSDP_PLANT_PB]}; }
@@ -300,8 +306,11 @@ struct Lines {
     // held at q_cvap21; pla, plb in: the guesses, out: the roots. With
     // q_hold, also the hold valves' flows there (from the last samples).
     void solve(double q_cvap21, double p_floor, double &pla, double &plb, double *q_hold = nullptr) const {
-        const double oa = open_a(), ob = open_b();
-        const HoldValve ha = hold_a(), hb = hold_b();
+        solve(q_cvap21, p_floor, pla, plb, open_a(), open_b(), hold_a(), hold_b(), q_hold);
+    }
+    // the same with the AV/BV openings and the hold valves given
+    void solve(double q_cvap21, double p_floor, double &pla, double &plb, double oa, double ob,
+               const HoldValve &ha, const HoldValve &hb, double *q_hold) const {
         Sampled sa, sb;
         solve_lines([&](double pl) {
             const Flow in = net_a(pl, oa, q_cvap21, 0.0);
@@ -355,11 +364,12 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, dou
     } else if (solved) {
         pla = lines_pl[0];
         plb = lines_pl[1];
-        q_into_a = lines.hold_a().flow(pla).q;
-        q_into_b = lines.hold_b().flow(plb).q;
+        q_into_a = lines.hold_a().flow<false>(pla).q;
+        q_into_b = lines.hold_b().flow<false>(plb).q;
     } else {
         double q_hold[2];
-        lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1], q_hold);
+        lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1], open_a, open_b, lines.hold_a(),
+                    lines.hold_b(), q_hold);
         pla = lines_pl[0];
         plb = lines_pl[1];
         q_into_a = q_hold[0];
@@ -678,13 +688,16 @@ extern "C" int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant
                                    svsdp_plant_outputs_t *log, long log_every, long *done_steps) {
     if (!model || !state || !inputs) return SVSDP_PLANT_E_NULL;
     if (log && log_every < 1) return SVSDP_PLANT_E_INPUT;
-    long k = 0;
+    long k = 0, to_log = log_every, logged_rows = 0;
     int rc = SVSDP_PLANT_OK;
     for (; k < n_steps; ++k) {
-        const bool logged = log && (k + 1) % log_every == 0;
+        const bool logged = log && --to_log == 0;   // (k + 1) % log_every == 0
         rc = step_core(model, state, &inputs[k], dt_s, logged || k + 1 == n_steps);
         if (rc != SVSDP_PLANT_OK) break;
-        if (logged) log[k / log_every] = state->out;
+        if (logged) {
+            log[logged_rows++] = state->out;
+            to_log = log_every;
+        }
     }
     if (done_steps) *done_steps = k;
     return rc;
