@@ -646,7 +646,8 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl, true, air);
     derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl, false, air);
     derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl, false, air);
-    for (int i : {0, 1}) lines_pl[i] = 2.0 * lines_pl[i] - s[SVSDP_PLANT_PLA + i];
+    if (hold)
+        for (int i : {0, 1}) lines_pl[i] = 2.0 * lines_pl[i] - s[SVSDP_PLANT_PLA + i];
     derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl, false, air);
     s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 
