@@ -2,6 +2,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "components.hpp"
 #include "svsdp_plant.h"
@@ -80,69 +81,252 @@ double solve_node(F f, double guess, double p_floor) {
     return best;
 }
 
-// Opening of a load-hold valve, 1, from its state h. PVLH: h is the spool.
-// POCV: a check valve (free flow line -> chamber) that the pilot also opens
-// once ratio * (p_pilot - pT) beats the chamber pressure on the seat; h is
-// the pilot pressure, the other line's pressure behind the pilot piston's
-// lag (without it the two valves pilot each other within one step and
-// chatter).
-double hold_opening(const svsdp_plant_params_t &p, double h, double p_line, double p_ch) {
-    if (p.load_hold_concept == SVSDP_PLANT_HOLD_PVLH) {
-        const double spool = h;
-        // a seat valve: shut (no leakage) until the spool has travelled the overlap
-        const double overlap = p.hold_valve_seat_overlap;
-        return std::clamp((spool - overlap) / (1.0 - overlap), 0.0, 1.0);
+// A flow (or a node's net inflow) and its slope against the line pressure.
+struct Flow {
+    double q, dq;
+};
+
+// Line-node root (f strictly decreasing, as for solve_node) by Newton's
+// method on the net inflow and its slope, started at the caller's guess:
+// the last solution (the previous stage's or step's line pressure), so that
+// one to three samples usually do. Each sample narrows a bracket (f > 0: the
+// root lies above); a Newton step that leaves it is replaced by the
+// bisection, one below the floor by the floor itself. Converged when the
+// Newton step is below 1e-6 relative, the manifold solve's rule: the
+// iteration converges quadratically, so the error left after that step is
+// of the order of the step squared over the pressure scale of the laws' bends
+// (0.2 bar laminar region, 1.5 bar check valve ramp): at 100 bar a 10 Pa step
+// leaves some mPa, below solve_node's bracket of 1e-9 relative (at the relief
+// valve's kink, up to the step itself). f' = 0 (no leakage, every
+// valve shut) or no convergence in 12 samples hands over to solve_node from
+// the last sample. One sample at a time (take), so that the two lines'
+// iterations can run side by side (solve_lines).
+struct NewtonLine {
+    static constexpr int max_samples = 12;
+    double x, lo, hi;
+    const double p_floor;
+    bool has_lo = false, has_hi = false;
+    enum { RUNNING, DONE, STUCK } state = RUNNING;
+    int samples = 0;
+
+    NewtonLine(double guess, double floor) : x(std::max(guess, floor)), lo(floor), hi(1e9), p_floor(floor) {}
+    bool running() const { return state == RUNNING; }
+
+    // the sample e = f(x), f'(x): x moves to the next iterate (or the root)
+    void take(const Flow &e) {
+        ++samples;
+        if (e.q == 0.0) return finish(x);
+        if (e.q > 0.0) {
+            lo = x;
+            has_lo = true;
+        } else {
+            if (x <= p_floor) return finish(p_floor);   // outflow wins at the floor (cavitation)
+            hi = x;
+            has_hi = true;
+        }
+        if (!(e.dq < 0.0)) return stuck();
+        const double tol = 1e-6 * (1.0 + std::fabs(x));
+        double next = x - e.q / e.dq;
+        if (std::fabs(next - x) <= tol) return finish(next);
+        if (!(next > lo && next < hi)) {
+            if (has_lo && has_hi) {
+                if (hi - lo <= tol) return finish(0.5 * (lo + hi));
+                next = 0.5 * (lo + hi);
+            } else if (next <= p_floor) {
+                next = p_floor;
+            } else {
+                return stuck();   // above 1e9 or not a number
+            }
+        }
+        x = next;
+        if (samples >= max_samples) stuck();
     }
-    const double pT = p.tank_pressure_Pa;
-    const double piloted = svsdp::check_opening(p, p.hold_pilot_ratio * (h - pT) - (p_ch - pT));
-    return std::max(svsdp::check_opening(p, p_line - p_ch), piloted);
+    void finish(double root) {
+        x = root;
+        state = DONE;
+    }
+    void stuck() { state = STUCK; }
+
+    // the root: after DONE, x; else the bracketing solver from x
+    template <class F>
+    double root(F f) const {
+        return state == DONE ? x : solve_node([&](double pl) { return f(pl).q; }, x, p_floor);
+    }
+};
+
+// A quantity sampled with its slope at the last Newton sample x_at, taken
+// at the root: exact at x_at, linear within a converged step (the error is
+// of the root's own order), recomputed (exact()) when the root lies further
+// (it came from the bracketing solver).
+struct Sampled {
+    double x_at = std::numeric_limits<double>::quiet_NaN();
+    Flow at{0.0, 0.0};
+    template <class E>
+    double at_root(double root, E exact) const {
+        if (root == x_at) return at.q;
+        if (std::fabs(root - x_at) <= 1e-6 * (1.0 + std::fabs(x_at))) return at.q + at.dq * (root - x_at);
+        return exact();
+    }
+};
+
+template <class F>
+double solve_line(F f, double guess, double p_floor) {
+    NewtonLine n(guess, p_floor);
+    while (n.running()) n.take(f(n.x));
+    return n.root(f);
 }
 
-double hold_flow(const svsdp_plant_params_t &p, double opening, double p_line, double p_ch) {
-    return opening > 0.0
-        ? p.hold_valve_flow_coefficient * opening * svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa) : 0.0;
+// Both lines' roots, their Newton samples interleaved (the two iterations
+// are independent: their latencies overlap).
+template <class FA, class FB>
+void solve_lines(FA fa, FB fb, double p_floor, double &pla, double &plb) {
+    NewtonLine a(pla, p_floor), b(plb, p_floor);
+    while (a.running() || b.running()) {
+        if (a.running()) a.take(fa(a.x));
+        if (b.running()) b.take(fb(b.x));
+    }
+    pla = a.root(fa);
+    plb = b.root(fb);
 }
+
+// A load-hold valve in state h in front of a chamber at p_ch, against its
+// line pressure (the states are held within a line solve). PVLH: h is the
+// spool. POCV: a check valve (free flow line -> chamber) that the pilot also
+// opens once ratio * (p_pilot - pT) beats the chamber pressure on the seat;
+// h is the pilot pressure, the other line's pressure behind the pilot
+// piston's lag (without it the two valves pilot each other within one step
+// and chatter).
+struct HoldValve {
+    const svsdp_plant_params_t &p;
+    const double p_ch;
+    double fixed;   // PVLH: the opening; POCV: the pilot's opening
+    const bool pocv;
+
+    HoldValve(const svsdp_plant_params_t &params, double h, double p_chamber)
+        : p(params), p_ch(p_chamber), pocv(params.load_hold_concept == SVSDP_PLANT_HOLD_POCV) {
+        if (pocv) {
+            const double pT = p.tank_pressure_Pa;
+            fixed = svsdp::check_opening(p, p.hold_pilot_ratio * (h - pT) - (p_ch - pT));
+        } else {
+            // a seat valve: shut (no leakage) until the spool has travelled the overlap
+            const double spool = h, overlap = p.hold_valve_seat_overlap;
+            fixed = std::clamp((spool - overlap) / (1.0 - overlap), 0.0, 1.0);
+        }
+    }
+    // the opening, 1, and its slope against the line pressure
+    double opening(double p_line, double &slope) const {
+        slope = 0.0;
+        if (!pocv) return fixed;
+        double free_slope;
+        const double free = svsdp::check_opening(p, p_line - p_ch, free_slope);
+        if (free < fixed) return fixed;
+        slope = free_slope;
+        return free;
+    }
+    double opening(double p_line) const {
+        double slope;
+        return opening(p_line, slope);
+    }
+    // flow line -> chamber and (with Slope) its slope against the line pressure
+    template <bool Slope = true>
+    Flow flow(double p_line) const {
+        double d_open;
+        const double open = opening(p_line, d_open);
+        if (!(open > 0.0)) return {0.0, 0.0};
+        if constexpr (!Slope)
+            return {p.hold_valve_flow_coefficient * open *
+                        svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa), 0.0};
+        double d_root;
+        const double root = svsdp::sqrt_reg(p_line - p_ch, p.valve_laminar_pressure_Pa, d_root);
+        const double k = p.hold_valve_flow_coefficient;
+        return {k * open * root, k * (d_open * root + open * d_root)};
+    }
+};
 
 // The manifold-side flows of each chamber's line at line pressure pl: what
 // reaches the chamber directly without hold valves, or flows through the
-// hold valve with them.
+// hold valve with them; with Slope also their slope against pl (for
+// solve_line), else dq is 0.
 struct Lines {
     const svsdp_plant_model_t &m;
     const State &s;
-    double q_cvap21;
 
     double open_a() const { return svsdp::valve_opening(m.p, s[SVSDP_PLANT_YA]); }
     double open_b() const { return svsdp::valve_opening(m.p, s[SVSDP_PLANT_YB]); }
-    double valve_flow(double open, double pl) const {
-        return open > 0.0
-            ? m.p.valve_flow_coefficient * open * svsdp::sqrt_reg(pl - m.p.tank_pressure_Pa, m.p.valve_laminar_pressure_Pa)
-            : 0.0;
+    template <bool Slope = true>
+    Flow valve_flow(double open, double pl) const {
+        if (!(open > 0.0)) return {0.0, 0.0};
+        const double k = m.p.valve_flow_coefficient * open;
+        const double dp = pl - m.p.tank_pressure_Pa, dp_t = m.p.valve_laminar_pressure_Pa;
+        if constexpr (!Slope) return {k * svsdp::sqrt_reg(dp, dp_t), 0.0};
+        double slope;
+        const double root = svsdp::sqrt_reg(dp, dp_t, slope);
+        return {k * root, k * slope};
     }
-    // P1 + CVAP21 + ACVA - AV - RVA, into the chamber A side
-    double net_a(double pl, double open) const {
+    // P1 + CVAP21 + ACVA - AV - RVA, into the chamber A side; the CVAP21
+    // flow qc (with its slope dqc: the manifold moves with line A at the
+    // start of a step, not within it)
+    template <bool Slope = true>
+    Flow net_a(double pl, double open, double qc, double dqc) const {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
-        return p.p1_displacement_m3prad * s[SVSDP_PLANT_W] - p.p1_leakage_m3psPa * (pl - pT) + q_cvap21 +
-               svsdp::check_flow(p, pT - pl) - valve_flow(open, pl) - svsdp::relief_flow(p, pl - pT);
+        const Flow av = valve_flow<Slope>(open, pl);
+        double d_acv = 0.0;
+        const double q_acv = Slope ? svsdp::check_flow(p, pT - pl, d_acv) : svsdp::check_flow(p, pT - pl);
+        const double q = p.p1_displacement_m3prad * s[SVSDP_PLANT_W] - p.p1_leakage_m3psPa * (pl - pT) + qc +
+                         q_acv - av.q - svsdp::relief_flow(p, pl - pT);
+        if constexpr (!Slope) return {q, 0.0};
+        return {q, -p.p1_leakage_m3psPa + dqc - d_acv - av.dq - svsdp::relief_flow_slope(p, pl - pT)};
     }
     // -P3 + ACVB - BV - RVB, into the chamber B side
-    double net_b(double pl, double open) const {
+    template <bool Slope = true>
+    Flow net_b(double pl, double open) const {
         const svsdp_plant_params_t &p = m.p;
         const double pT = p.tank_pressure_Pa;
-        return -(p.p3_displacement_m3prad * s[SVSDP_PLANT_W] + p.p3_leakage_m3psPa * (pl - pT)) +
-               svsdp::check_flow(p, pT - pl) - valve_flow(open, pl) - svsdp::relief_flow(p, pl - pT);
+        const Flow bv = valve_flow<Slope>(open, pl);
+        double d_acv = 0.0;
+        const double q_acv = Slope ? svsdp::check_flow(p, pT - pl, d_acv) : svsdp::check_flow(p, pT - pl);
+        const double q = -(p.p3_displacement_m3prad * s[SVSDP_PLANT_W] + p.p3_leakage_m3psPa * (pl - pT)) +
+                         q_acv - bv.q - svsdp::relief_flow(p, pl - pT);
+        if constexpr (!Slope) return {q, 0.0};
+        return {q, -p.p3_leakage_m3psPa - d_acv - bv.dq - svsdp::relief_flow_slope(p, pl - pT)};
     }
-    // Line pressures where the flows balance the hold valve flow.
-    void solve(double p_floor, double &pla, double &plb) const {
-        const svsdp_plant_params_t &p = m.p;
-        const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB];
-        const double oa = open_a(), ob = open_b();
-        pla = solve_node([&](double pl) {
-            return net_a(pl, oa) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HA], pl, pA), pl, pA);
-        }, s[SVSDP_PLANT_PLA], p_floor);
-        plb = solve_node([&](double pl) {
-            return net_b(pl, ob) - hold_flow(p, hold_opening(p, s[SVSDP_PLANT_HB], pl, pB), pl, pB);
-        }, s[SVSDP_PLANT_PLB], p_floor);
+    HoldValve hold_a() const { return {m.p, s[SVSDP_PLANT_HA], s[SVSDP_PLANT_PA]}; }
+    HoldValve hold_b() const { return {m.p, s[SVSDP_PLANT_HB], s[SVSDP_PLANT_PB]}; }
+    // net inflow of each line node less its hold valve's flow
+    Flow balance_a(const HoldValve &hv, double pl, double open, double qc, double dqc) const {
+        const Flow in = net_a(pl, open, qc, dqc), out = hv.flow(pl);
+        return {in.q - out.q, in.dq - out.dq};
+    }
+    Flow balance_b(const HoldValve &hv, double pl, double open) const {
+        const Flow in = net_b(pl, open), out = hv.flow(pl);
+        return {in.q - out.q, in.dq - out.dq};
+    }
+    // Line pressures where the flows balance the hold valve flows, CVAP21
+    // held at q_cvap21; pla, plb in: the guesses, out: the roots. With
+    // q_hold, also the hold valves' flows there (from the last samples).
+    void solve(double q_cvap21, double p_floor, double &pla, double &plb, double *q_hold = nullptr) const {
+        solve(q_cvap21, p_floor, pla, plb, open_a(), open_b(), hold_a(), hold_b(), q_hold);
+    }
+    // the same with the AV/BV openings and the hold valves given
+    void solve(double q_cvap21, double p_floor, double &pla, double &plb, double oa, double ob,
+               const HoldValve &ha, const HoldValve &hb, double *q_hold) const {
+        Sampled sa, sb;
+        solve_lines([&](double pl) {
+            const Flow in = net_a(pl, oa, q_cvap21, 0.0);
+            sa.x_at = pl;
+            sa.at = ha.flow(pl);
+            return Flow{in.q - sa.at.q, in.dq - sa.at.dq};
+        }, [&](double pl) {
+            const Flow in = net_b(pl, ob);
+            sb.x_at = pl;
+            sb.at = hb.flow(pl);
+            return Flow{in.q - sb.at.q, in.dq - sb.at.dq};
+        }, p_floor, pla, plb);
+        if (q_hold) {
+            q_hold[0] = sa.at_root(pla, [&] { return ha.flow(pla).q; });
+            q_hold[1] = sb.at_root(plb, [&] { return hb.flow(plb).q; });
+        }
     }
 };
 
@@ -152,11 +336,16 @@ double vapour_floor(const svsdp_plant_params_t &p) {
 
 // Right-hand side for the RK4 part; the manifold pressure is held (its
 // derivative is 0 here) and so is the CVAP21 flow q_cvap21 from the manifold
-// solve. With load-hold valves the two line nodes are solved at every
-// evaluation (algebraic: no volume of their own). When out is given, every
-// flow and force is written to it.
-void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
-                double q_cvap21, State &ds, svsdp_plant_outputs_t *out) {
+// solve. With load-hold valves the two line nodes (algebraic: no volume of
+// their own) are solved at every evaluation, from the guesses in
+// lines_pl[2] (pLA, pLB), which are replaced by the roots; with solved,
+// lines_pl already holds the roots for s (the stored lines at the start and
+// the end of a step: see step_core). The air's expansion in the bulk moduli
+// comes from air[2] (A, B) when given (anchored at the step's start). When
+// out is given, every flow and force is written to it.
+void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, double q_cvap21,
+                State &ds, svsdp_plant_outputs_t *out, double lines_pl[2], bool solved,
+                const svsdp::AirExpansion *air = nullptr) {
     const svsdp_plant_params_t &p = m.p;
     const double x = s[SVSDP_PLANT_X], v = s[SVSDP_PLANT_V];
     const double pA = s[SVSDP_PLANT_PA], pB = s[SVSDP_PLANT_PB], pm2 = s[SVSDP_PLANT_PM2];
@@ -165,19 +354,33 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     const double Ap = m.area_a_m2, Ar = m.area_b_m2;
     const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
 
-    const Lines lines{m, s, q_cvap21};
+    const Lines lines{m, s};
     double pla = pA, plb = pB;
-    if (hold) lines.solve(vapour_floor(p), pla, plb);
     const double open_a = lines.open_a(), open_b = lines.open_b();
-    const double hold_open_a = hold ? hold_opening(p, s[SVSDP_PLANT_HA], pla, pA) : 1.0;
-    const double hold_open_b = hold ? hold_opening(p, s[SVSDP_PLANT_HB], plb, pB) : 1.0;
-    const double q_into_a = hold ? hold_flow(p, hold_open_a, pla, pA) : lines.net_a(pA, open_a);
-    const double q_into_b = hold ? hold_flow(p, hold_open_b, plb, pB) : lines.net_b(pB, open_b);
+    double q_into_a, q_into_b;
+    if (!hold) {
+        q_into_a = lines.net_a<false>(pA, open_a, q_cvap21, 0.0).q;
+        q_into_b = lines.net_b<false>(pB, open_b).q;
+    } else if (solved) {
+        pla = lines_pl[0];
+        plb = lines_pl[1];
+        q_into_a = lines.hold_a().flow<false>(pla).q;
+        q_into_b = lines.hold_b().flow<false>(plb).q;
+    } else {
+        double q_hold[2];
+        lines.solve(q_cvap21, vapour_floor(p), lines_pl[0], lines_pl[1], open_a, open_b, lines.hold_a(),
+                    lines.hold_b(), q_hold);
+        pla = lines_pl[0];
+        plb = lines_pl[1];
+        q_into_a = q_hold[0];
+        q_into_b = q_hold[1];
+    }
     const double q_leak = p.cylinder_leakage_m3psPa * (pA - pB);
 
     const double VA = p.dead_volume_a_m3 + x * Ap;
     const double VB = p.dead_volume_b_m3 + (p.stroke_m - x) * Ar;
-    const double beta_a = svsdp::bulk_modulus(m, pA), beta_b = svsdp::bulk_modulus(m, pB);
+    const double beta_a = air ? svsdp::bulk_modulus(m, pA, air[0](pA)) : svsdp::bulk_modulus(m, pA);
+    const double beta_b = air ? svsdp::bulk_modulus(m, pB, air[1](pB)) : svsdp::bulk_modulus(m, pB);
 
     const double f_fric = svsdp::friction(p, v);
     const double f_stop = svsdp::end_stop_force(p, x, v);
@@ -239,8 +442,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->q_acvb_m3ps = svsdp::check_flow(p, pT - plb);
     out->q_rva_m3ps = svsdp::relief_flow(p, pla - pT);
     out->q_rvb_m3ps = svsdp::relief_flow(p, plb - pT);
-    out->q_av_m3ps = lines.valve_flow(open_a, pla);
-    out->q_bv_m3ps = lines.valve_flow(open_b, plb);
+    out->q_av_m3ps = lines.valve_flow<false>(open_a, pla).q;
+    out->q_bv_m3ps = lines.valve_flow<false>(open_b, plb).q;
     out->q_leak_ab_m3ps = q_leak;
     out->valve_a_opening = open_a;
     out->valve_b_opening = open_b;
@@ -257,8 +460,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->p_line_b_Pa = plb;
     out->q_hold_a_m3ps = q_into_a;
     out->q_hold_b_m3ps = q_into_b;
-    out->hold_a_opening = hold_open_a;
-    out->hold_b_opening = hold_open_b;
+    out->hold_a_opening = hold ? lines.hold_a().opening(pla) : 1.0;
+    out->hold_b_opening = hold ? lines.hold_b().opening(plb) : 1.0;
     const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
     out->p_pilot_a_Pa = pocv ? s[SVSDP_PLANT_HA] : 0.0;
     out->p_pilot_b_Pa = pocv ? s[SVSDP_PLANT_HB] : 0.0;
@@ -268,42 +471,69 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h,
     out->end_stop_contact = f_stop != 0.0 ? 1 : 0;
 }
 
-// Backward Euler for the P2 manifold node with pA and w held (docs
-// "Integration", step 1). The bulk modulus is taken at the start of the step,
-// which makes the residual strictly increasing in p: a bracketed Newton
-// iteration then always converges to the unique root.
-double solve_manifold(const svsdp_plant_model_t &m, double pm2, double pA, double w, double dt,
-                      double p_floor) {
-    const svsdp_plant_params_t &p = m.p;
-    const double pT = p.tank_pressure_Pa;
-    const double c = svsdp::bulk_modulus(m, pm2) / p.manifold_volume_p2_m3 * dt;
-    const double q_pump0 = p.p2_displacement_m3prad * w;
-    auto q_net = [&](double q) {
-        return q_pump0 - p.p2_leakage_m3psPa * (q - pT) + svsdp::check_flow(p, pT - q) -
-               svsdp::check_flow(p, q - pA);
-    };
-    const double euler = pm2 + c * q_net(pm2);
-    double lo = std::min(pm2, euler), hi = std::max(pm2, euler);
-    lo = std::max(lo, p_floor);
-    if (hi <= lo) return lo;
-    double q = std::clamp(euler, lo, hi);
-    for (int i = 0; i < 40; ++i) {
-        const double g = q - pm2 - c * q_net(q);
-        if (g > 0.0) hi = q; else lo = q;
-        const double dg = 1.0 + c * (p.p2_leakage_m3psPa + svsdp::check_flow_slope(p, pT - q) +
-                                     svsdp::check_flow_slope(p, q - pA));
-        double next = q - g / dg;
-        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-        if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
-        q = next;
+// Backward Euler for the P2 manifold node with its port pressure (pA, or
+// line A with hold valves) and w held (docs "Integration", step 1). The bulk
+// modulus is taken at the start of the step, which makes the residual
+// strictly increasing in p: a bracketed Newton iteration then always
+// converges to the unique root. Made once per step (the bulk modulus with
+// it); solve() may be called for several port pressures.
+struct Manifold {
+    const svsdp_plant_model_t &m;
+    double pm2, w, p_floor, c;
+
+    Manifold(const svsdp_plant_model_t &model, double pm2_0, double w0, double dt, double floor)
+        : m(model), pm2(pm2_0), w(w0), p_floor(floor),
+          c(svsdp::bulk_modulus(model, pm2_0) / model.p.manifold_volume_p2_m3 * dt) {}
+
+    // The slope of the root q against the port pressure (implicit in the
+    // residual), given the CVAP21 slope d_cvap21 at q - p_port.
+    double port_slope(double q, double d_cvap21) const {
+        if (!(q > p_floor)) return 0.0;
+        const double port = c * d_cvap21;
+        return port / (1.0 + c * (m.p.p2_leakage_m3psPa +
+                                  svsdp::check_flow_slope(m.p, m.p.tank_pressure_Pa - q)) + port);
     }
-    return q;
-}
+
+    // The manifold pressure at the end of the step against the port
+    // pressure pA; the Newton iteration starts at the backward-Euler
+    // predictor, or at start when given (a nearby port's root: the line-A
+    // solve).
+    double root(double pA, double start = std::numeric_limits<double>::quiet_NaN()) const {
+        const svsdp_plant_params_t &p = m.p;
+        const double pT = p.tank_pressure_Pa;
+        const double q_pump0 = p.p2_displacement_m3prad * w;
+        auto q_net = [&](double q) {
+            return q_pump0 - p.p2_leakage_m3psPa * (q - pT) + svsdp::check_flow(p, pT - q) -
+                   svsdp::check_flow(p, q - pA);
+        };
+        const double euler = pm2 + c * q_net(pm2);
+        double lo = std::min(pm2, euler), hi = std::max(pm2, euler);
+        lo = std::max(lo, p_floor);
+        if (hi <= lo) return lo;
+        double q = std::clamp(std::isnan(start) ? euler : start, lo, hi);
+        for (int i = 0; i < 40; ++i) {
+            double d_cvt2, d_cvap21;   // the flows and their slopes from one root each
+            const double q_cvt2 = svsdp::check_flow(p, pT - q, d_cvt2);
+            const double q_cvap21 = svsdp::check_flow(p, q - pA, d_cvap21);
+            const double g = q - pm2 - c * (q_pump0 - p.p2_leakage_m3psPa * (q - pT) + q_cvt2 - q_cvap21);
+            if (g > 0.0) hi = q; else lo = q;
+            const double dg = 1.0 + c * (p.p2_leakage_m3psPa + d_cvt2 + d_cvap21);
+            double next = q - g / dg;
+            // converged (before the bracket test: at the root the step can be
+            // below the last digit, next == q on the bracket's end)
+            if (std::fabs(next - q) < 1e-6 * (1.0 + std::fabs(q))) return next;
+            if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+            q = next;
+        }
+        return q;
+    }
+};
 
 void finish_outputs(const svsdp_plant_model_t &m, svsdp_plant_state_t &st, const State &s,
-                    const Held &h, double q_cvap21) {
+                    const Held &h, double q_cvap21, const svsdp::AirExpansion *air = nullptr) {
     State ds;
-    derivative(m, s, h, q_cvap21, ds, &st.out);
+    double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
+    derivative(m, s, h, q_cvap21, ds, &st.out, lines_pl, true, air);
     st.out.t_s = st.t_s;
     st.out.speed_ref_clamped = h.speed_clamped ? 1 : 0;
     st.out.valve_cmd_clamped = h.valve_clamped ? 1 : 0;
@@ -334,19 +564,24 @@ extern "C" int svsdp_plant_reset(const svsdp_plant_model_t *model, svsdp_plant_s
     s[SVSDP_PLANT_PA] = pA_Pa;
     s[SVSDP_PLANT_PB] = pB_Pa;
     s[SVSDP_PLANT_PM2] = p.tank_pressure_Pa;
-    s[SVSDP_PLANT_PLA] = pA_Pa;  // lines start at their chamber's pressure,
-    s[SVSDP_PLANT_PLB] = pB_Pa;  // PVLH valves open
-    // PVLH spools open; POCV pilots at the other line's pressure
+    s[SVSDP_PLANT_PLA] = pA_Pa;  // without hold valves the lines are the chambers
+    s[SVSDP_PLANT_PLB] = pB_Pa;
+    // PVLH spools open; POCV pilots at the other chamber's pressure
     const bool pocv = p.load_hold_concept == SVSDP_PLANT_HOLD_POCV;
     s[SVSDP_PLANT_HA] = pocv ? pB_Pa : 1.0;
     s[SVSDP_PLANT_HB] = pocv ? pA_Pa : 1.0;
+    const double q_cvap21 = svsdp::check_flow(p, s[SVSDP_PLANT_PM2] - pA_Pa);
+    if (p.load_hold_concept != SVSDP_PLANT_HOLD_NONE) {
+        // the lines' roots from their chambers' pressures: a step starts from solved lines
+        Lines{*model, s}.solve(q_cvap21, p_floor, s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]);
+    }
     state->t_s = 0.0;
     state->steps = 0;
     state->cavitation_events = 0;
     Eigen::Map<State>(state->s) = s;
     const svsdp_plant_inputs_t rest = {0.0, 0.0, 0.0, 0.0, 1.0, 1.0};
     const Held h = hold_inputs(p, rest);
-    finish_outputs(*model, *state, s, h, svsdp::check_flow(p, s[SVSDP_PLANT_PM2] - pA_Pa));
+    finish_outputs(*model, *state, s, h, q_cvap21);
     return SVSDP_PLANT_OK;
 }
 
@@ -363,34 +598,57 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     const double p_floor = p.min_absolute_pressure_Pa - p.atmospheric_pressure_Pa;
 
     State s = Eigen::Map<const State>(state->s);
+    // the chambers' air expansion anchored at the step's start (independent
+    // of the manifold and line solves below, so that the two overlap)
+    const svsdp::AirSeries series(*model);
+    const svsdp::AirExpansion air[2] = {{*model, series, s[SVSDP_PLANT_PA]}, {*model, series, s[SVSDP_PLANT_PB]}};
     // CVAP21 delivers into line A: the chamber itself without hold valves.
     // Line A has no volume, so with hold valves the manifold and line A are
     // solved together (line A's balance with the manifold's backward-Euler
     // solution inside it); solving the manifold against last step's line
     // pressure made a shut line A swing between relief and tank.
     const bool hold = p.load_hold_concept != SVSDP_PLANT_HOLD_NONE;
-    const double w0 = s[SVSDP_PLANT_W];
-    auto manifold_at = [&](double p_port) {
-        return solve_manifold(*model, s[SVSDP_PLANT_PM2], p_port, w0, dt_s, p_floor);
-    };
+    const Manifold manifold(*model, s[SVSDP_PLANT_PM2], s[SVSDP_PLANT_W], dt_s, p_floor);
+    double pm_last = std::numeric_limits<double>::quiet_NaN();
     if (hold) {
-        const double open_a = svsdp::valve_opening(p, s[SVSDP_PLANT_YA]);
-        const double pA = s[SVSDP_PLANT_PA], h_a = s[SVSDP_PLANT_HA];
-        s[SVSDP_PLANT_PLA] = solve_node([&](double pl) {
-            const double qc = svsdp::check_flow(p, manifold_at(pl) - pl);
-            return Lines{*model, s, qc}.net_a(pl, open_a) - hold_flow(p, hold_opening(p, h_a, pl, pA), pl, pA);
+        // Newton on line A with the manifold's solution (and its slope)
+        // inside: CVAP21's flow moves with the line on both of its ports
+        const Lines lines{*model, s};
+        const double open_a = lines.open_a();
+        const HoldValve hold_a = lines.hold_a();
+        Sampled pm;   // the manifold's root against line A
+        const double pla = solve_line([&](double pl) {
+            // each sample's manifold iteration starts from the last one's root
+            pm_last = manifold.root(pl, pm_last);
+            double d_cv;
+            const double q_cv = svsdp::check_flow(p, pm_last - pl, d_cv);
+            const double dpm = manifold.port_slope(pm_last, d_cv);
+            pm.x_at = pl;
+            pm.at = {pm_last, dpm};
+            return lines.balance_a(hold_a, pl, open_a, q_cv, d_cv * (dpm - 1.0));
         }, s[SVSDP_PLANT_PLA], p_floor);
+        s[SVSDP_PLANT_PLA] = pla;
+        pm_last = pm.at_root(pla, [&] { return manifold.root(pla, pm_last); });
     }
     const double p_port_a = hold ? s[SVSDP_PLANT_PLA] : s[SVSDP_PLANT_PA];
-    const double pm2 = manifold_at(p_port_a);
+    const double pm2 = hold ? pm_last : manifold.root(p_port_a);
     const double q_cvap21 = svsdp::check_flow(p, pm2 - p_port_a);
     s[SVSDP_PLANT_PM2] = pm2;
 
+    // The first stage's lines are the stored ones: line A was just solved
+    // with the manifold (the same balance with this q_cvap21), line B at the
+    // end of the last step or by the reset (its balance sees neither the
+    // manifold nor line A). The second and third stages' solves start from
+    // the last stage's roots, the fourth's from the line through the first
+    // and the third (at t and t + dt/2) extrapolated to t + dt.
+    double lines_pl[2] = {s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]};
     State k1, k2, k3, k4;
-    derivative(*model, s, h, q_cvap21, k1, nullptr);
-    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr);
-    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr);
-    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr);
+    derivative(*model, s, h, q_cvap21, k1, nullptr, lines_pl, true, air);
+    derivative(*model, s + 0.5 * dt_s * k1, h, q_cvap21, k2, nullptr, lines_pl, false, air);
+    derivative(*model, s + 0.5 * dt_s * k2, h, q_cvap21, k3, nullptr, lines_pl, false, air);
+    if (hold)
+        for (int i : {0, 1}) lines_pl[i] = 2.0 * lines_pl[i] - s[SVSDP_PLANT_PLA + i];
+    derivative(*model, s + dt_s * k3, h, q_cvap21, k4, nullptr, lines_pl, false, air);
     s += dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 
     if (!s.allFinite()) return SVSDP_PLANT_E_DIVERGED;
@@ -401,11 +659,12 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
             ++cavitation;
         }
     }
-    // the line pressures at the end of the step: the next manifold solve
-    // and the POCV pilots start from them
+    // the line pressures at the end of the step (from the last stage's):
+    // the next manifold solve and the POCV pilots start from them
     if (hold) {
-        const State end = s;
-        Lines{*model, end, q_cvap21}.solve(p_floor, s[SVSDP_PLANT_PLA], s[SVSDP_PLANT_PLB]);
+        Lines{*model, s}.solve(q_cvap21, p_floor, lines_pl[0], lines_pl[1]);
+        s[SVSDP_PLANT_PLA] = lines_pl[0];
+        s[SVSDP_PLANT_PLB] = lines_pl[1];
     } else {
         s[SVSDP_PLANT_PLA] = s[SVSDP_PLANT_PA];
         s[SVSDP_PLANT_PLB] = s[SVSDP_PLANT_PB];
@@ -414,7 +673,7 @@ int step_core(const svsdp_plant_model_t *model, svsdp_plant_state_t *state,
     state->t_s += dt_s;
     state->steps += 1;
     state->cavitation_events += cavitation;
-    if (with_outputs) finish_outputs(*model, *state, s, h, q_cvap21);
+    if (with_outputs) finish_outputs(*model, *state, s, h, q_cvap21, air);
     return SVSDP_PLANT_OK;
 }
 
@@ -430,13 +689,16 @@ extern "C" int svsdp_plant_rollout(const svsdp_plant_model_t *model, svsdp_plant
                                    svsdp_plant_outputs_t *log, long log_every, long *done_steps) {
     if (!model || !state || !inputs) return SVSDP_PLANT_E_NULL;
     if (log && log_every < 1) return SVSDP_PLANT_E_INPUT;
-    long k = 0;
+    long k = 0, to_log = log_every, logged_rows = 0;
     int rc = SVSDP_PLANT_OK;
     for (; k < n_steps; ++k) {
-        const bool logged = log && (k + 1) % log_every == 0;
+        const bool logged = log && --to_log == 0;   // (k + 1) % log_every == 0
         rc = step_core(model, state, &inputs[k], dt_s, logged || k + 1 == n_steps);
         if (rc != SVSDP_PLANT_OK) break;
-        if (logged) log[k / log_every] = state->out;
+        if (logged) {
+            log[logged_rows++] = state->out;
+            to_log = log_every;
+        }
     }
     if (done_steps) *done_steps = k;
     return rc;
