@@ -26,7 +26,7 @@ ARM_FLAGS := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -Os \
 	-ffunction-sections -fdata-sections -DSVSDP_REAL_FLOAT
 
 CXX ?= g++
-CXXFLAGS_PLANT := -std=c++17 -O2 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
+CXXFLAGS_PLANT := -std=c++17 -O3 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
 	-Iharness/plant/include -Ihosted/include -isystem /usr/include/eigen3
 PLANT_SRC := $(wildcard harness/plant/src/*.cpp)
 PLANT_HDR := harness/plant/include/svsdp_plant.h harness/plant/include/svsdp_vcd.h $(wildcard harness/plant/src/*.hpp)
