@@ -35,6 +35,15 @@ PLANT_SECTIONS(SECTION_STRUCT)
 static const cyaml_strval_t concept_strings[] = {
     {"none", SVSDP_PLANT_HOLD_NONE}, {"pocv", SVSDP_PLANT_HOLD_POCV}, {"pvlh", SVSDP_PLANT_HOLD_PVLH}};
 
+const char *svsdp_config_hold_concept_name(int concept) {
+    for (size_t i = 0; i < CYAML_ARRAY_LEN(concept_strings); ++i) {
+        if (concept_strings[i].val == concept) {
+            return concept_strings[i].str;
+        }
+    }
+    return NULL;
+}
+
 /* Two schemas: the file itself (every key required) and a fragment (every
  * key optional, the same keys). */
 #define FIELD_NUMBER(flags, type, key) SVSDP_CFG_NUMBER(flags, type, key)

@@ -122,6 +122,10 @@ typedef struct {
 static const cyaml_strval_t mode_strings[] = {
     {"open-loop", SVSDP_MODE_OPEN_LOOP}, {"closed-loop", SVSDP_MODE_CLOSED_LOOP}, {"level-only", SVSDP_MODE_LEVEL_ONLY}};
 
+const char *svsdp_scenario_mode_name(int mode) {
+    return mode >= 0 && mode < SVSDP_MODE_COUNT ? mode_strings[mode].str : NULL;
+}
+
 static const cyaml_schema_field_t initial_fields[] = {
     SVSDP_CFG_NUMBER(CYAML_FLAG_DEFAULT, initial_doc_t, position),
     SVSDP_CFG_NUMBER(CYAML_FLAG_DEFAULT, initial_doc_t, pressure_a),

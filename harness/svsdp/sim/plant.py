@@ -24,7 +24,8 @@ STATE_NAMES = ["x_m", "xdot_mps", "pA_Pa", "pB_Pa", "pm2_Pa", "valve_a_pos", "va
                "valve_b_pos", "valve_b_rate_ps", "wm_radps", "wm_dot_radps2", "p_line_a_Pa", "p_line_b_Pa",
                "hold_a_state", "hold_b_state"]   # PVLH spool (1) or POCV pilot pressure (Pa)
 # configs/plant.yaml load_hold.concept, in the order of SVSDP_PLANT_HOLD_*
-HOLD_CONCEPTS = ("none", "pocv", "pvlh")
+HOLD_CONCEPTS = tuple(ffi.string(lib.svsdp_config_hold_concept_name(c)).decode()
+                      for c in range(lib.SVSDP_PLANT_HOLD_PVLH + 1))
 CONCEPT_KEY = "load_hold.concept"
 
 

@@ -23,7 +23,6 @@ MODE_INPUTS = {"open-loop": {"speed_ref", "valve_a_cmd", "valve_b_cmd", "load_fo
                              "hold_valve_b_cmd"},
                "closed-loop": {"load_force"},
                "level-only": {"load_flow", "load_force"}}
-MODES = ("open-loop", "closed-loop", "level-only")   # SVSDP_MODE_* order
 TABLE_KEYS = {"unit", "interpolation", "points"}
 # the keys the harness reads itself; the others (name, mode, duration,
 # periods, initial state, sequence) are the hosted layer's
@@ -79,7 +78,7 @@ def load(path: str | pathlib.Path, overrides: dict | None = None) -> Scenario:
     program = documents.load(documents.lib.svsdp_scenario_load, path,
                              {k: v for k, v in overrides.items() if k not in ours}, "svsdp_scenario_t *")
     doc = config.apply_overrides(config.load_yaml(path), ours, path)
-    mode = MODES[program.mode]
+    mode = documents.ffi.string(documents.lib.svsdp_scenario_mode_name(program.mode)).decode()
     tables = {}
     for name, node in (doc.get("inputs") or {}).items():
         key = f"inputs.{name}"

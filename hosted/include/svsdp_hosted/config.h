@@ -69,6 +69,10 @@ typedef struct {
 int svsdp_config_load_plant(const char *path, const svsdp_config_override_t *overrides, size_t n_overrides,
                             svsdp_plant_params_t *params, svsdp_config_error_t *err);
 
+/* The word of load-hold concept c (SVSDP_PLANT_HOLD_*: "none", "pocv",
+ * "pvlh"), as plant.yaml's load_hold.concept takes it; NULL beyond. O(1). */
+const char *svsdp_config_hold_concept_name(int concept);
+
 /* A controller YAML, then overrides; the fault reactions are checked (a
  * fault that leaves nothing to decelerate with must be STOP 0) and turned
  * into the targets' masks. */

@@ -43,6 +43,11 @@ typedef struct {
 
 /* The scenario's modes. */
 enum { SVSDP_MODE_OPEN_LOOP = 0, SVSDP_MODE_CLOSED_LOOP = 1, SVSDP_MODE_LEVEL_ONLY = 2 };
+#define SVSDP_MODE_COUNT 3
+
+/* The word of mode m as a scenario's `mode` takes it ("open-loop",
+ * "closed-loop", "level-only"); NULL beyond. O(1). */
+const char *svsdp_scenario_mode_name(int mode);
 
 typedef struct {
     char name[128];
