@@ -57,8 +57,9 @@ const svsdp_config_key_t *svsdp_config_table(int doc, size_t *count) {
     }
 }
 
-/* The stop categories of fault_reaction as the two masks of the targets. */
-static int reaction_masks(const svsdp_cfg_reader_t *rd, svsdp_controller_config_t *c) {
+int svsdp_config_fault_reactions(svsdp_controller_config_t *c, const char *file, svsdp_config_error_t *err) {
+    const svsdp_cfg_reader_t at = {&controller_kind, file, err};
+    const svsdp_cfg_reader_t *rd = &at;
     c->targets.stop1_faults = c->targets.stop2_faults = 0u;
     for (int bit = 0; bit < SVSDP_FAULT_COUNT; ++bit) {
         const int category = (int)c->reaction[bit];
@@ -110,7 +111,7 @@ int svsdp_config_load_controller(const char *path, const svsdp_config_override_t
     }
     svsdp_cfg_free_doc(&rd, &cc, doc);
     if (rc == 0) {
-        rc = reaction_masks(&rd, config);
+        rc = svsdp_config_fault_reactions(config, path, err);
     }
     if (rc != 0) {
         memset(config, 0, sizeof *config);

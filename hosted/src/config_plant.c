@@ -17,7 +17,6 @@
 
 /* One struct per section; load_hold also has the concept (a word). */
 #define MEMBER(section, key, unit, lo, hi, field, count, kind) svsdp_cfg_quantity_t *key;
-#define NO_EXTRA_MEMBERS
 #define SECTION_STRUCT(section, list) \
     typedef struct { list(MEMBER) EXTRA_MEMBERS_##section } section##_doc_t;
 #define EXTRA_MEMBERS_cylinder

@@ -10,10 +10,11 @@
 #include <stddef.h>
 
 #include "svsdp/design.h"
+#include "svsdp_hosted/config.h"
 #include "svsdp_hosted/plant_params.h"
 #include "svsdp_hosted/program.h"
 
-#define RT_PATH_MAX 512
+#define RT_PATH_MAX SVSDP_CONFIG_PATH_MAX /* paths resolved by the document reader */
 
 /* Ranges of the values other modules also check (one definition). */
 #define RT_PERIOD_MIN_S 1e-4                 /* cycle.period */

@@ -74,11 +74,9 @@ static void sim_write(void *ctx, int64_t now_ns, const rt_outputs_t *out) {
     s->enabled = out->enable != 0;
     const svsdp_plant_inputs_t u = {out->enable ? out->wm_ref_radps : 0.0, out->valve_a_cmd, out->valve_b_cmd,
                                     s->load_force_N, out->hold_valve_a_cmd, out->hold_valve_b_cmd};
-    for (int k = 0; k < s->substeps; ++k) {
-        if (svsdp_plant_step(&s->model, &s->state, &u, s->step_s) != SVSDP_PLANT_OK) {
-            s->counters.tx_errors++;
-            break;
-        }
+    /* one period of plant steps, its outputs computed after the last */
+    if (svsdp_plant_advance(&s->model, &s->state, &u, s->substeps, s->step_s) != SVSDP_PLANT_OK) {
+        s->counters.tx_errors++;
     }
     s->counters.tx_frames++;
     s->counters.rx_frames++;

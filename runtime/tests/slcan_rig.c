@@ -185,11 +185,8 @@ static void send_feedback(rig_t *r) {
 static void step_plant(rig_t *r) {
     const svsdp_plant_inputs_t u = {r->enable ? r->speed_ref : 0.0, r->valve_a, r->valve_b, r->load_N, r->hold_a,
                                     r->hold_b};
-    for (int k = 0; k < r->substeps; ++k) {
-        if (svsdp_plant_step(&r->model, &r->state, &u, r->step_s) != SVSDP_PLANT_OK) {
-            emit("{\"event\": \"plant_error\", \"t_s\": %.6f}", r->state.t_s);
-            break;
-        }
+    if (svsdp_plant_advance(&r->model, &r->state, &u, r->substeps, r->step_s) != SVSDP_PLANT_OK) {
+        emit("{\"event\": \"plant_error\", \"t_s\": %.6f}", r->state.t_s);
     }
 }
 

@@ -39,30 +39,21 @@ def config_table() -> list[dict]:
     return documents.table(_lib.SVSDP_DOC_CONTROLLER)
 
 
-_STORED = {_lib.SVSDP_STORE_DOUBLE: "double *", _lib.SVSDP_STORE_REAL: "svsdp_real *", _lib.SVSDP_STORE_INT: "int *"}
-
-
-def _field(config, row):
-    return _ffi.cast(_STORED[row["store"]], _ffi.cast("char *", config) + row["offset"])
-
-
 def values_from_config(config) -> dict[str, float]:
     """svsdp_controller_config_t as {controller.yaml key: value}."""
-    return {row["key"]: float(_field(config, row)[0]) for row in config_table()}
+    from ..sim import documents
+    return documents.to_dict(config_table(), config)
 
 
 def config_from_values(values: dict[str, float]):
-    """{controller.yaml key: value} as a new svsdp_controller_config_t (the
-    fault reactions' masks follow from the categories)."""
+    """{controller.yaml key: value} as a new svsdp_controller_config_t, its
+    fault reactions' masks made and checked by the hosted layer."""
+    from ..sim import documents
     config = _ffi.new("svsdp_controller_config_t *")
-    for row in config_table():
-        _field(config, row)[0] = values[row["key"]]
-    stop1 = stop2 = 0
-    for key, name in FAULT_REACTIONS.items():
-        bit = 1 << FAULTS.index(name)
-        stop1 |= bit if values[key] == 1 else 0
-        stop2 |= bit if values[key] == 2 else 0
-    config.targets.stop1_faults, config.targets.stop2_faults = stop1, stop2
+    documents.fill(config_table(), config, values)
+    err = documents.new_error()
+    if _lib.svsdp_config_fault_reactions(config, b"controller.yaml", err) != 0:
+        documents.raise_config_error(err)
     return config
 
 

@@ -61,3 +61,28 @@ def table(doc: int) -> list[dict]:
     return [{"key": ffi.string(r.key).decode(), "unit": ffi.string(r.unit).decode(), "min": r.min, "max": r.max,
              "flags": r.flags, "store": r.store, "offset": r.offset, "count": r.count}
             for r in (rows[i] for i in range(count[0]))]
+
+
+_STORED = {lib.SVSDP_STORE_DOUBLE: "double *", lib.SVSDP_STORE_REAL: "svsdp_real *", lib.SVSDP_STORE_INT: "int *"}
+
+
+def _field(cdata, row):
+    return ffi.cast(_STORED[row["store"]], ffi.cast("char *", cdata) + row["offset"])
+
+
+def to_dict(rows: list[dict], cdata) -> dict:
+    """A loaded struct as {dotted key: value} by its document's table
+    (lists for table quantities)."""
+    values = {}
+    for row in rows:
+        data = _field(cdata, row)
+        values[row["key"]] = [data[k] for k in range(row["count"])] if row["count"] > 1 else float(data[0])
+    return values
+
+
+def fill(rows: list[dict], cdata, values: dict) -> None:
+    """The reverse of to_dict: values {dotted key: value} into the struct."""
+    for row in rows:
+        value, data = values[row["key"]], _field(cdata, row)
+        for k, v in enumerate(value if row["count"] > 1 else [value]):
+            data[k] = v

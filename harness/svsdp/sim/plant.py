@@ -43,11 +43,7 @@ def param_table() -> list[dict]:
 
 def params_to_dict(raw) -> dict[str, float | list[float] | str]:
     """svsdp_plant_params_t as {plant.yaml key: value} (lists for tables)."""
-    base = ffi.cast("char *", raw)
-    values: dict = {}
-    for row in param_table():
-        data = ffi.cast("double *", base + row["offset"])
-        values[row["name"]] = [data[k] for k in range(row["count"])] if row["count"] > 1 else data[0]
+    values = documents.to_dict(param_table(), raw)
     values[CONCEPT_KEY] = HOLD_CONCEPTS[raw.load_hold_concept]
     return values
 
@@ -55,12 +51,7 @@ def params_to_dict(raw) -> dict[str, float | list[float] | str]:
 def params_struct(params: dict, source: str = "parameters"):
     """{plant.yaml key: value} as a new svsdp_plant_params_t."""
     raw = ffi.new("svsdp_plant_params_t *")
-    base = ffi.cast("char *", raw)
-    for row in param_table():
-        value = params[row["name"]]
-        dst = ffi.cast("double *", base + row["offset"])
-        for k, v in enumerate(value if row["count"] > 1 else [value]):
-            dst[k] = v
+    documents.fill(param_table(), raw, params)
     concept = params.get(CONCEPT_KEY, "none")
     if concept not in HOLD_CONCEPTS:
         raise ValueError(f"{source}: plant parameter '{CONCEPT_KEY}' = {concept!r} is not one of "

@@ -69,6 +69,12 @@ typedef struct {
 int svsdp_config_load_plant(const char *path, const svsdp_config_override_t *overrides, size_t n_overrides,
                             svsdp_plant_params_t *params, svsdp_config_error_t *err);
 
+/* The stop categories of config->reaction[] (each 0, 1 or 2, checked by
+ * the loader) as config->targets.stop1_faults and stop2_faults; a fault
+ * that leaves nothing to decelerate with (SVSDP_FAULTS_STOP0_ONLY) must be
+ * STOP 0. 0, or -1 with err naming fault_reaction.<fault> (file: `file`). */
+int svsdp_config_fault_reactions(svsdp_controller_config_t *config, const char *file, svsdp_config_error_t *err);
+
 /* The word of load-hold concept c (SVSDP_PLANT_HOLD_*: "none", "pocv",
  * "pvlh"), as plant.yaml's load_hold.concept takes it; NULL beyond. O(1). */
 const char *svsdp_config_hold_concept_name(int concept);

@@ -60,9 +60,6 @@ extern const cyaml_strval_t svsdp_cfg_bool_strings[2];
 #define SVSDP_CFG_BOOLEAN(flags, type, name) \
     CYAML_FIELD_ENUM(#name, (flags) | CYAML_FLAG_STRICT, type, name, svsdp_cfg_bool_strings, 2)
 
-/* What a quantity's rule checks (svsdp_config_key_t) and how it is
- * stored: SVSDP_STORE_* at offset of the destination. */
-
 /* One kind of YAML file: its schema and its rules. */
 typedef struct {
     const cyaml_schema_value_t *schema;
