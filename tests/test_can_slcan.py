@@ -97,8 +97,9 @@ def link():
 # goes stale. Stale inputs and their timing are tested deterministically: the
 # driver's rule in runtime/tests/test_slcan.c (test_stale_detection,
 # test_driver_over_pty), the runtime's reaction in tests/test_runtime_slcan.py
-# (the lock-step rig).
-TIMEOUT_PERIODS = 5000
+# (the lock-step rig). Under stress-ng the bench was seen silent for over
+# 5000 periods, so the longest timeout the runtime takes.
+TIMEOUT_PERIODS = 100000
 
 
 @pytest.fixture
