@@ -34,8 +34,9 @@ supervisor:
   pressure_rate_max: {value: 5.0e9, unit: Pa/s, status: design, ref: PM, note: "50 bar per ms: a broken sensor, not hydraulics"}
   position_rate_max: {value: 2.0, unit: m/s, status: design, ref: PM}
   pressurize_timeout: {value: 10.0, unit: s, status: design, ref: PM}
-  pressurize_dither: {value: 3.0e-3, unit: m, status: design, ref: PM, note: "amplitude of the pressurizing motion"}
-  pressurize_period: {value: 0.8, unit: s, status: design, ref: PM}
+  pressurize_dither: {value: 3.0e-3, unit: m, status: design, ref: PM, note: "first amplitude of the pressurizing motion"}
+  pressurize_dither_max: {value: 12.0e-3, unit: m, status: design, ref: PM, note: "the amplitude grows by half each period the pressure deficit fell by less than a quarter, up to this (4 x: 60 mm/s at the period below)"}
+  pressurize_period: {value: 0.8, unit: s, status: design, ref: PM, note: "two strokes' time: the speed is 4 amplitude / period (15 mm/s first)"}
   safe_valve_a_cmd: {value: 0.0, unit: "1", status: design, ref: PM, note: "closed: keep the load where it is"}
   safe_valve_b_cmd: {value: 0.0, unit: "1", status: design, ref: PM}
   drive_enable_timeout: {value: 0.2, unit: s, status: design, ref: PM, note: "the power stage must report enabled (DriveFeedback.Status bit 0) this long after ENABLE"}
@@ -45,6 +46,7 @@ supervisor:
   crosscheck_displacement: {value: 1.0e-3, unit: m, status: design, ref: PM, note: "window of piston travel the pump flow implies (8 ms at 0.125 m/s)"}
   crosscheck_ratio_min: {value: 0.5, unit: "1", status: design, ref: PM, note: "measured / implied travel; fig. 9/10/14 stay in 0.8 .. 1.25"}
   crosscheck_ratio_max: {value: 2.0, unit: "1", status: design, ref: PM}
+  crosscheck_pressure_min: {value: 5.0e5, unit: Pa, status: design, ref: PM, note: "a window in which pA fell below this is inconclusive: near tank pressure (1 bar) the anti-cavitation valve feeds A from tank and the air in the oil makes it soft; fig. 9 moves with pA >= 12 bar"}
   position_stuck_time: {value: 0.0, unit: s, status: design, ref: PM, note: "bit-identical position allowed this long; 0 = off (the simulated and the bench sensors have no noise; set it for a noisy sensor)"}
   pressure_stuck_time: {value: 0.0, unit: s, status: design, ref: PM, note: "the same for each pressure; 0 = off"}
 

@@ -84,9 +84,9 @@ def test_c_w1_agrees_with_python_w1(ctrl, x, ql, qh):
 def test_motion_controller_model_matches_the_c_block(ctrl):
     """Constant position error and load pressure: the C block's output over
     100 cycles against the step response of loops.motion_controller. The
-    block's static-load estimate starts at zero and stays frozen (the
-    reference creeps at 1 nm/s): the linear model is the loop around a
-    learnt load, and this pL is a step away from it."""
+    block's static-load estimate starts at zero and low-passes pL with
+    tau_load (the reference creeps at 1 nm/s: no friction band blend), so
+    the damping acts on a high-pass of pL, which the model carries."""
     from svsdp.analysis import linear, loops
     ffi, lib = ctrl.ffi, ctrl.lib
     dt, n, err, pA, pB = 1e-3, 100, 1e-3, 40e5, 30e5
@@ -105,7 +105,8 @@ def test_motion_controller_model_matches_the_c_block(ctrl):
     model = loops.motion_controller(ctrl, linear.geometry(ctrl, X_MID))
     u = np.vstack([np.full(n, -err), np.full(n, g.pL_Pa)])   # controller inputs: x - x_ref, pL - pL_ff
     resp = np.ravel(control.forced_response(model, t, u).outputs)
-    np.testing.assert_allclose(c_out, resp, rtol=0.03)
+    # the response crosses zero (the high-pass decays as the PI grows): 1 % of its peak absolute
+    np.testing.assert_allclose(c_out, resp, rtol=0.03, atol=0.01 * np.max(np.abs(resp)))
 
 
 def test_level_controller_model_matches_the_c_block(ctrl):

@@ -388,28 +388,30 @@ def test_the_speed_reference_stays_within_the_drive_speed_limit(plant_params):
 
 # ---- the position cross-check on the plant ---------------------------------
 
-def frozen_run(freeze_at_s=None, target=0.6):
+def frozen_run(freeze_after_s=None, target=0.6):
     """fig. 9's first move on the plant (enable at 0.05 m, move when READY);
-    from freeze_at_s the controller sees the position of that moment.
-    Returns (time of the first fault or None, the last outputs)."""
+    from freeze_after_s after the move's start the controller sees the
+    position of that moment. Returns (time of the first fault after the
+    freeze, or None; the last outputs)."""
     plant_params = load_params(PLANT_YAML)
     plant, ctrl = Plant(plant_params), cm.Controller(plant_params, cm.load_config(CONTROLLER_YAML))
     plant.reset(0.05, 17.3e5, 25.0e5)
     ctrl.reset(0.05)
-    frozen, moved, request = None, False, "enable"
-    for k in range(8000):
+    frozen, moved, request, freeze_at_s = None, False, "enable", math.inf
+    for k in range(10000):
         t = k * 1e-3
         m = plant.state.out
         x = m.x_m
-        if freeze_at_s is not None and t >= freeze_at_s:
+        if freeze_after_s is not None and t >= freeze_at_s:
             frozen = x if frozen is None else frozen
             x = frozen
         out = ctrl.step(x, m.pA_Pa, m.pB_Pa, m.wm_radps, 1e-3, request, target if request == "move" else math.nan)
         request = "none"
         if out.state == ST["READY"] and not moved:
             request, moved = "move", True
+            freeze_at_s = t + 1e-3 + (freeze_after_s or 0.0)
         if out.state == ST["FAULT"]:
-            return t, out
+            return t - freeze_at_s, out
         plant.advance(out.wm_ref_radps if out.drive_enable else 0.0, out.valve_a_cmd, out.valve_b_cmd, 0.0, 4)
     return None, out
 
@@ -419,12 +421,12 @@ def test_the_position_cross_check_stays_quiet_on_a_healthy_move():
     assert t is None and out.faults == 0
 
 
-@pytest.mark.parametrize("freeze_at_s", [2.3, 3.0])   # accelerating, cruising
-def test_a_frozen_position_is_caught_by_the_cross_check_within_50_ms(freeze_at_s):
-    t, out = frozen_run(freeze_at_s)
+@pytest.mark.parametrize("freeze_after_s", [0.2, 1.5])   # accelerating, cruising
+def test_a_frozen_position_is_caught_by_the_cross_check_within_50_ms(freeze_after_s):
+    t, out = frozen_run(freeze_after_s)
     assert t is not None, "no fault"
     assert out.faults == FT["POSITION_FROZEN"], cm.fault_names(out.faults)
-    assert t - freeze_at_s <= 0.05, t - freeze_at_s
+    assert 0.0 <= t <= 0.05, t
 
 
 LATE = 20   # cycles: the 20 ms jumps at 0.125 m/s exceed position_rate_max (2 m/s) per cycle
@@ -439,7 +441,7 @@ def late_position_run(marked: bool):
     plant.reset(0.05, 17.3e5, 25.0e5)
     ctrl.reset(0.05)
     request, moved, x_held = "enable", False, 0.05
-    for k in range(7000):
+    for k in range(9000):
         m = plant.state.out
         fresh = k % LATE == 0
         x_held = m.x_m if fresh else x_held

@@ -231,20 +231,80 @@ def test_enable_without_pressure_pressurizes_until_both_chambers_reach_pset(d):
     assert d.run(20).state == ST["PRESSURIZING"]
     d.pA, d.pB = P_LOW, P_OK
     assert d.run(20).state == ST["PRESSURIZING"]
-    # both at pset: READY in that cycle, holding the measured position
+    # both at pset: the strokes end with a last one back to the centre (the
+    # position at ENABLE); READY there, at rest, holding the measured position
     d.pA = d.pB = 30.0e5
-    out = d.step()
+    refs = []
+    for _ in range(int(2.0 / DT)):
+        out = d.step()
+        refs.append(out.x_ref_m)
+        if out.state != ST["PRESSURIZING"]:
+            break
     assert out.state == ST["READY"]
+    assert refs[-2] == pytest.approx(d.r(X0), abs=1e-7)     # the last stroke ended at the centre
     assert out.x_ref_m == pytest.approx(d.r(X0), abs=1e-7)
     assert out.faults == 0
 
 
-def test_pressurizing_dithers_the_reference(d, cv):
+def test_pset_reached_once_is_enough_for_ready(d):
+    """A dip below pset after both chambers reached it (the pressure
+    transient of the last stroke's stop) does not start the strokes again."""
     d.to("PRESSURIZING")
-    refs = [d.step().x_ref_m for _ in range(int(cv["supervisor.pressurize_period"] / DT) + 10)]
+    d.pA = d.pB = 30.0e5
+    d.step()
+    d.pA = 29.0e5
+    out = d.step()
+    for _ in range(int(2.0 / DT)):
+        if out.state != ST["PRESSURIZING"]:
+            break
+        out = d.step()
+    assert out.state == ST["READY"]
+
+
+def _strokes(d, seconds):
+    refs, speeds = [], []
+    for _ in range(int(seconds / DT)):
+        out = d.step()
+        refs.append(out.x_ref_m)
+        speeds.append(abs(out.v_ref_mps))
+    return np.array(refs), np.array(speeds)
+
+
+def test_pressurizing_strokes_about_the_enable_position(d, cv):
+    d.to("PRESSURIZING")
+    refs, speeds = _strokes(d, 1.5 * cv["supervisor.pressurize_period"])
     amp = cv["supervisor.pressurize_dither"]
-    assert max(refs) - X0 == pytest.approx(amp, rel=0.02)
-    assert X0 - min(refs) == pytest.approx(amp, rel=0.02)
+    assert refs.max() - X0 == pytest.approx(amp, rel=0.02)
+    assert X0 - refs.min() == pytest.approx(amp, rel=0.02)
+    # rest-to-rest strokes at 4 amplitude / period: the velocity is fed forward
+    assert speeds.max() == pytest.approx(4 * amp / cv["supervisor.pressurize_period"], rel=0.02)
+
+
+def test_pressurizing_strokes_grow_while_the_pressure_does_not_rise(d, cv):
+    """No progress (the pressures held below pset): the amplitude grows by
+    half every two strokes, up to pressurize_dither_max, not beyond."""
+    d.to("PRESSURIZING")
+    amp0, amp_max = cv["supervisor.pressurize_dither"], cv["supervisor.pressurize_dither_max"]
+    refs, _ = _strokes(d, 20 * cv["supervisor.pressurize_period"])
+    assert refs.max() - X0 == pytest.approx(amp_max, rel=0.02)
+    assert X0 - refs.min() == pytest.approx(amp_max, rel=0.02)
+    assert amp_max > 2 * amp0     # the test shows growth
+
+
+def test_pressurizing_strokes_keep_their_amplitude_while_the_pressure_rises(d, cv):
+    """Progress (the deficit falls by more than a quarter per two strokes):
+    the amplitude stays at its first value."""
+    d.to("PRESSURIZING")
+    amp0, period = cv["supervisor.pressurize_dither"], cv["supervisor.pressurize_period"]
+    refs = []
+    deficit = 25.0e5
+    for _ in range(int(6 * period / DT)):
+        deficit *= 0.999          # -63 % per second: more than a quarter per period
+        d.pA = d.pB = 30.0e5 - deficit
+        refs.append(d.step().x_ref_m)
+    refs = np.array(refs)
+    assert refs.max() - X0 == pytest.approx(amp0, rel=0.02)
+    assert X0 - refs.min() == pytest.approx(amp0, rel=0.02)
 
 
 @pytest.mark.parametrize("state, req, after", [

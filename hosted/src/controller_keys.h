@@ -40,6 +40,7 @@
     X(supervisor, position_rate_max, "m/s", 0.0, 1e3, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.position_rate_max_mps) \
     X(supervisor, pressurize_timeout, "s", 0.0, 1e4, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.pressurize_timeout_s) \
     X(supervisor, pressurize_dither, "m", 0.0, 1.0, 0, SVSDP_STORE_REAL, targets.pressurize_dither_m) \
+    X(supervisor, pressurize_dither_max, "m", 0.0, 1.0, 0, SVSDP_STORE_REAL, targets.pressurize_dither_max_m) \
     X(supervisor, pressurize_period, "s", 0.0, 1e3, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.pressurize_period_s) \
     X(supervisor, safe_valve_a_cmd, "1", 0.0, 1.0, 0, SVSDP_STORE_REAL, targets.safe_valve_a_cmd) \
     X(supervisor, safe_valve_b_cmd, "1", 0.0, 1.0, 0, SVSDP_STORE_REAL, targets.safe_valve_b_cmd) \
@@ -50,6 +51,7 @@
     X(supervisor, crosscheck_displacement, "m", 0.0, 1.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.crosscheck_displacement_m) \
     X(supervisor, crosscheck_ratio_min, "1", 0.0, 1.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.crosscheck_ratio_min) \
     X(supervisor, crosscheck_ratio_max, "1", 1.0, 100.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.crosscheck_ratio_max) \
+    X(supervisor, crosscheck_pressure_min, "Pa", -1.0e5, 1.0e8, 0, SVSDP_STORE_REAL, targets.crosscheck_pressure_min_Pa) \
     X(supervisor, position_stuck_time, "s", 0.0, 60.0, 0, SVSDP_STORE_REAL, targets.position_stuck_time_s) \
     X(supervisor, pressure_stuck_time, "s", 0.0, 60.0, 0, SVSDP_STORE_REAL, targets.pressure_stuck_time_s)
 

@@ -15,6 +15,15 @@ static void rest_at(const svsdp_controller_params_t *p, svsdp_controller_state_t
     s->reference.flags = 0u;
 }
 
+/* The pressurizing motion from its first amplitude, about x_m. */
+static void start_dither(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, svsdp_real x_m) {
+    s->dither_center_m = x_m;
+    s->dither_amplitude_m = p->pressurize_dither_m;
+    s->dither_deficit_Pa = SVSDP_R(-1.0);
+    s->dither_direction = 1;
+    s->dither_strokes = 0;
+}
+
 int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, svsdp_real x0_m) {
     if (p == NULL || s == NULL) {
         return SVSDP_E_NULL;
@@ -38,6 +47,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
         !svsdp_finite(p->safe_valve_a_cmd) || p->safe_valve_a_cmd < SVSDP_R(0.0) || p->safe_valve_a_cmd > SVSDP_R(1.0) ||
         !svsdp_finite(p->safe_valve_b_cmd) || p->safe_valve_b_cmd < SVSDP_R(0.0) || p->safe_valve_b_cmd > SVSDP_R(1.0) ||
         !svsdp_finite(p->pressurize_dither_m) || p->pressurize_dither_m < SVSDP_R(0.0) ||
+        !svsdp_finite(p->pressurize_dither_max_m) || p->pressurize_dither_max_m < p->pressurize_dither_m ||
         !svsdp_finite(p->pressurize_period_s) || !(p->pressurize_period_s > SVSDP_R(0.0)) ||
         p->load_hold_concept < SVSDP_HOLD_NONE || p->load_hold_concept > SVSDP_HOLD_PVLH ||
         !svsdp_finite(p->hold_valve_settle_s) || !(p->hold_valve_settle_s > SVSDP_R(0.0))) {
@@ -60,7 +70,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     svsdp_scm_init(&s->scm);
     s->hold_x_m = x0;
     s->resume_target_m = x0;
-    s->dither_phase_s = SVSDP_R(0.0);
+    start_dither(p, s, x0);
     s->last_x_ref_m = x0;
     s->last_wm_ref_radps = SVSDP_R(0.0);
     s->last_q_av_ref_m3ps = SVSDP_R(0.0);
@@ -69,12 +79,45 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     return SVSDP_OK;
 }
 
-/* Triangle wave of amplitude a and period T at phase t (no trig needed). */
-static svsdp_real triangle(svsdp_real a, svsdp_real period, svsdp_real t) {
-    const svsdp_real u = t / period; /* t is kept in [0, period) */
-    const svsdp_real tri = u < SVSDP_R(0.25) ? SVSDP_R(4.0) * u
-                           : (u < SVSDP_R(0.75) ? SVSDP_R(2.0) - SVSDP_R(4.0) * u : SVSDP_R(4.0) * u - SVSDP_R(4.0));
-    return a * tri;
+
+/* PRESSURIZING moves the piston back and forth about where ENABLE found it:
+ * every stroke pumps oil in (Delta w > 0 in both directions) at a rate that
+ * grows with its speed, while the pumps leak it out at a rate that grows with
+ * the pressure, so under a large load, or with a worn pump, a fixed motion
+ * stalls below pset. The strokes are rest-to-rest moves of the trajectory
+ * generator (the motion controller gets their velocity and acceleration, the
+ * piston follows them closely and ends at rest); after every two strokes the
+ * pressure deficit max(pset - pA, pset - pB) is compared with the one two
+ * strokes before and, unless it fell by a quarter, the amplitude grows by
+ * half, up to pressurize_dither_max_m; the speed is 4 amplitude / period.
+ * Once both pressures reach pset a last stroke returns to the centre, and
+ * the supervisor goes READY there (sup.stopped). Targets stay within the
+ * software end limits, or within where the piston started. Called at rest. */
+static void plan_dither_stroke(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+                               const svsdp_controller_inputs_t *in) {
+    const svsdp_real pset = p->supervisor.pset_Pa;
+    svsdp_real target = s->dither_center_m;
+    if (!s->supervisor.pset_reached && !(in->pA_Pa >= pset && in->pB_Pa >= pset)) {
+        if (s->dither_strokes >= 2) {
+            const svsdp_real deficit = svsdp_fmax(pset - in->pA_Pa, pset - in->pB_Pa);
+            if (s->dither_deficit_Pa >= SVSDP_R(0.0) && deficit > SVSDP_R(0.75) * s->dither_deficit_Pa) {
+                s->dither_amplitude_m = svsdp_fmin(SVSDP_R(1.5) * s->dither_amplitude_m, p->pressurize_dither_max_m);
+            }
+            s->dither_deficit_Pa = deficit;
+            s->dither_strokes = 0;
+        }
+        target += (svsdp_real)s->dither_direction * s->dither_amplitude_m;
+        s->dither_direction = -s->dither_direction;
+        s->dither_strokes += 1;
+    }
+    svsdp_trajectory_params_t limits = p->trajectory;
+    limits.x_min_m = svsdp_fmin(limits.x_min_m, s->dither_center_m);
+    limits.x_max_m = svsdp_fmax(limits.x_max_m, s->dither_center_m);
+    limits.v_max_mps = svsdp_fmin(limits.v_max_mps, SVSDP_R(4.0) * s->dither_amplitude_m / p->pressurize_period_s);
+    target = svsdp_fmin(svsdp_fmax(target, limits.x_min_m), limits.x_max_m);
+    if (limits.v_max_mps > SVSDP_R(0.0)) {
+        (void)svsdp_trajectory_start(&limits, &s->trajectory, target);
+    }
 }
 
 /* Requests that touch the trajectory, applied after the supervisor accepted. */
@@ -94,7 +137,7 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
          * jump in the reference, no motion nobody asked for */
         rest_at(p, s, in->x_m);
         s->hold_x_m = in->x_m;
-        s->dither_phase_s = SVSDP_R(0.0);
+        start_dither(p, s, in->x_m);
         s->stop_planned = -1;
         break;
     case SVSDP_REQUEST_MOVE:
@@ -272,6 +315,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     if (svsdp_supervisor_drive_enabled(&s->supervisor) && measured_ok && stop0_present == 0u) {
         /* the reference at the measurement time; the trajectory then
          * advances to the next cycle's time */
+        if (s->supervisor.state == SVSDP_STATE_PRESSURIZING && !s->trajectory.moving) {
+            plan_dither_stroke(p, s, in);
+        }
         const svsdp_trajectory_outputs_t tout = s->reference;
         const svsdp_trajectory_inputs_t tin = {in->dt_s};
         svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
@@ -279,14 +325,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         /* after advance_hold: the end of OPENING starts the resumed move */
         sup.move_finished = !tout.moving && !s->trajectory.moving && s->hold_phase == SVSDP_HOLD_PHASE_OFF;
         sup.stopped = !tout.moving && !s->trajectory.moving;
-        svsdp_real x_ref = tout.x_m;
-        if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
-            s->dither_phase_s += in->dt_s;
-            if (s->dither_phase_s >= p->pressurize_period_s) {
-                s->dither_phase_s -= p->pressurize_period_s;
-            }
-            x_ref += triangle(p->pressurize_dither_m, p->pressurize_period_s, s->dither_phase_s);
-        }
+        const svsdp_real x_ref = tout.x_m;
         out->x_ref_m = x_ref;
         out->v_ref_mps = tout.v_mps;
         out->a_ref_mps2 = tout.a_mps2;
@@ -330,7 +369,13 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             /* level: QH within the feasibility bound and the valve capacity */
             svsdp_real qh_min, qh_max;
             svsdp_controller_qh_bounds(p, &s->scm, &g, ql, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
-            svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s};
+            /* pressurizing strokes swing pL by twice the friction: the level
+             * keeps both chambers up on either stroke, not on this one only
+             * (else what one stroke pumps in, the valves let out on the next) */
+            const svsdp_real spread = s->supervisor.state == SVSDP_STATE_PRESSURIZING
+                                          ? SVSDP_R(2.0) * p->motion.coulomb_friction_N / dec->area_a_m2
+                                          : SVSDP_R(0.0);
+            svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s, spread};
             svsdp_level_outputs_t lout;
             svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
 

@@ -164,6 +164,7 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     su->crosscheck_displacement_m = t->crosscheck_displacement_m;
     su->crosscheck_ratio_min = t->crosscheck_ratio_min;
     su->crosscheck_ratio_max = t->crosscheck_ratio_max;
+    su->crosscheck_pressure_min_Pa = t->crosscheck_pressure_min_Pa;
     su->position_stuck_time_s = t->position_stuck_time_s;
     su->pressure_stuck_time_s = t->pressure_stuck_time_s;
     su->stop1_faults = t->stop1_faults;
@@ -173,6 +174,7 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     p->safe_valve_a_cmd = t->safe_valve_a_cmd;
     p->safe_valve_b_cmd = t->safe_valve_b_cmd;
     p->pressurize_dither_m = t->pressurize_dither_m;
+    p->pressurize_dither_max_m = t->pressurize_dither_max_m;
     p->pressurize_period_s = t->pressurize_period_s;
     p->load_hold_concept = m->load_hold_concept;
     /* five time constants: the PVLH valves are within 1 % of their end */

@@ -21,10 +21,10 @@ int svsdp_level_init(const svsdp_level_params_t *p, svsdp_level_state_t *state) 
     return svsdp_lowpass2_init(&p->filter, &state->filter, SVSDP_R(0.0));
 }
 
-svsdp_real svsdp_level_reference(const svsdp_level_params_t *p, const svsdp_w2_t *g) {
+svsdp_real svsdp_level_reference(const svsdp_level_params_t *p, const svsdp_w2_t *g, svsdp_real pL_spread_Pa) {
     const svsdp_real ah = g->alpha + g->h;
-    const svsdp_real keep_b = g->pL_Pa + ah * p->pset_Pa;
-    const svsdp_real keep_a = (ah * p->pset_Pa - g->h * g->pL_Pa) / g->alpha;
+    const svsdp_real keep_b = g->pL_Pa + pL_spread_Pa + ah * p->pset_Pa;
+    const svsdp_real keep_a = (ah * p->pset_Pa - g->h * (g->pL_Pa - pL_spread_Pa)) / g->alpha;
     return svsdp_fmax(keep_a, keep_b);
 }
 
@@ -41,11 +41,11 @@ static void level_invalid(const svsdp_level_state_t *state, const svsdp_level_in
 void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
                       const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out) {
     if (!svsdp_w2_finite(g) || !svsdp_finite(in->qh_min_m3ps) || !svsdp_finite(in->qh_max_m3ps) ||
-        !svsdp_finite(in->dt_s) || !(in->dt_s > SVSDP_R(0.0))) {
+        !svsdp_finite(in->dt_s) || !(in->dt_s > SVSDP_R(0.0)) || !svsdp_finite(in->pL_spread_Pa) || in->pL_spread_Pa < SVSDP_R(0.0)) {
         level_invalid(state, in, out);
         return;
     }
-    const svsdp_real pH_ref = svsdp_level_reference(p, g);
+    const svsdp_real pH_ref = svsdp_level_reference(p, g, in->pL_spread_Pa);
     const svsdp_real error = pH_ref - g->pH_Pa;
     if (!svsdp_finite(error)) {
         level_invalid(state, in, out); /* overflow of huge finite inputs */

@@ -84,23 +84,28 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     svsdp_pi_state_t pi = state->pi; /* committed below, with the rest of the state */
     svsdp_pi_step(&p->position_pi, &pi, &pin, &pout);
 
-    /* static load: learnt at standstill, frozen while the reference moves
-     * (a move's own pressure transients are what the damping is for). At
-     * standstill friction can hold up to F_C/Ap: a pressure within that
-     * band is not taken for a load (the breakaway keeps its damping; a
-     * plain high-pass on pL worsened it), one beyond twice the band is the
-     * load in full, with a linear blend between. */
+    /* static load: the load pressure beyond the friction-and-inertia
+     * feed-forward, low-passed with load_time_constant_s, so that the
+     * damping acts on pL's transients only (a high-pass of pL with that
+     * corner). It is learnt while moving too: a load that changes during a
+     * move (or PRESSURIZING's strokes under a load) would otherwise be
+     * fought by the damping until the PI caught up (0 -> 20 kN during a fig. 9
+     * move: 10 mm of following error). At standstill friction can hold up to
+     * F_C/Ap: a pressure within that band is not taken for a load (the
+     * breakaway keeps its damping; a plain high-pass on pL worsened it), one
+     * beyond twice the band is the load in full, with a linear blend between. */
     const svsdp_real pL_static = g->pL_Pa - pL_ff;
     const svsdp_real band = p->coulomb_friction_N / ap;
+    const int standstill = in->v_ref_mps == SVSDP_R(0.0) && in->a_ref_mps2 == SVSDP_R(0.0);
     const svsdp_real weight =
-        band > SVSDP_R(0.0)
+        band > SVSDP_R(0.0) && standstill
             ? svsdp_fmin(svsdp_fmax((svsdp_fabs(pL_static) - band) / band, SVSDP_R(0.0)), SVSDP_R(1.0))
             : SVSDP_R(1.0);
     const svsdp_real beyond = weight * pL_static;
     svsdp_real load = state->pL_load_Pa;
     if (!state->load_known) {
         load = beyond;
-    } else if (in->v_ref_mps == SVSDP_R(0.0) && in->a_ref_mps2 == SVSDP_R(0.0)) {
+    } else {
         load += in->dt_s / (p->load_time_constant_s + in->dt_s) * (beyond - load);
     }
 

@@ -33,6 +33,7 @@ static void reset_monitors(svsdp_supervisor_state_t *s) {
     s->deviation_s = SVSDP_R(0.0);
     s->window_open = 0;
     s->window_x0_m = s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
+    s->window_pA_min_Pa = SVSDP_R(0.0);
 }
 
 int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s) {
@@ -45,7 +46,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
                               p->drive_enable_timeout_s, p->drive_lag_s, p->speed_deviation_radps,
                               p->speed_deviation_time_s, p->crosscheck_speed_min_radps,
                               p->crosscheck_displacement_m, p->crosscheck_ratio_min, p->crosscheck_ratio_max,
-                              p->position_stuck_time_s, p->pressure_stuck_time_s};
+                              p->crosscheck_pressure_min_Pa, p->position_stuck_time_s, p->pressure_stuck_time_s};
     const svsdp_real positive[] = {p->speed_max_radps, p->position_rate_max_mps, p->pressure_rate_max_Paps,
                                    p->following_error_max_m, p->pressurize_timeout_s, p->drive_enable_timeout_s,
                                    p->drive_lag_s, p->speed_deviation_radps, p->speed_deviation_time_s,
@@ -68,6 +69,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
         return SVSDP_E_PARAM;
     }
     s->state = SVSDP_STATE_DISABLED;
+    s->pset_reached = 0;
     s->faults = 0u;
     s->time_in_state_s = SVSDP_R(0.0);
     s->last_x_m = s->last_pA_Pa = s->last_pB_Pa = SVSDP_R(0.0);
@@ -144,7 +146,10 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
      * window of crosscheck_displacement of pump travel, the measured travel
      * must be within the ratio bounds of the implied one (pump less
      * compression); a window in which the flow mostly compresses the oil
-     * (a blocked piston, an obstacle) tells nothing and is skipped */
+     * (a blocked piston, an obstacle) tells nothing and is skipped, and so
+     * does one in which A came near tank pressure (the anti-cavitation
+     * valve feeds A from tank, which the pump flow does not see: a piston
+     * at rest from tank pressure or under a pulling load) */
     if (running && (in->stale & SVSDP_STALE_POSITION) == 0u && svsdp_finite(in->x_m) &&
         svsdp_finite(in->pump_velocity_mps) && svsdp_finite(in->compression_velocity_mps) &&
         svsdp_fabs(in->wm_radps) >= p->crosscheck_speed_min_radps) {
@@ -152,17 +157,21 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
             s->window_open = 1;
             s->window_x0_m = in->x_m;
             s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
+            s->window_pA_min_Pa = in->pA_Pa;
         } else if (svsdp_fabs(s->window_pump_m) >= p->crosscheck_displacement_m &&
                    (in->held & SVSDP_STALE_POSITION) == 0u) { /* compare with a fresh position only */
             const svsdp_real implied = s->window_pump_m - s->window_compression_m;
-            const int conclusive = svsdp_fabs(s->window_compression_m) <= SVSDP_R(0.5) * svsdp_fabs(s->window_pump_m);
+            const int conclusive = svsdp_fabs(s->window_compression_m) <= SVSDP_R(0.5) * svsdp_fabs(s->window_pump_m) &&
+                                   s->window_pA_min_Pa >= p->crosscheck_pressure_min_Pa;
             const svsdp_real ratio = (in->x_m - s->window_x0_m) / implied;
             if (conclusive && !(ratio >= p->crosscheck_ratio_min && ratio <= p->crosscheck_ratio_max)) {
                 f |= SVSDP_FAULT_POSITION_FROZEN;
             }
             s->window_x0_m = in->x_m;
             s->window_pump_m = s->window_compression_m = SVSDP_R(0.0);
+            s->window_pA_min_Pa = in->pA_Pa;
         }
+        s->window_pA_min_Pa = svsdp_fmin(s->window_pA_min_Pa, in->pA_Pa);
         s->window_pump_m += in->pump_velocity_mps * dt;
         s->window_compression_m += in->compression_velocity_mps * dt;
     } else {
@@ -241,6 +250,7 @@ static void enter(svsdp_supervisor_state_t *s, int32_t next) {
     if (s->state != next) {
         s->state = next;
         s->time_in_state_s = SVSDP_R(0.0);
+        s->pset_reached = 0;
     }
 }
 
@@ -397,6 +407,9 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
         react(p, s, present);
     }
     if (s->state == SVSDP_STATE_PRESSURIZING && in->pA_Pa >= p->pset_Pa && in->pB_Pa >= p->pset_Pa) {
+        s->pset_reached = 1;
+    }
+    if (s->state == SVSDP_STATE_PRESSURIZING && s->pset_reached && in->stopped) {
         enter(s, SVSDP_STATE_READY);
     } else if (s->state == SVSDP_STATE_TRACKING && in->move_finished) {
         enter(s, SVSDP_STATE_READY);

@@ -172,11 +172,11 @@ static void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t *tp) {
     t.valve_dp_min_Pa = 1.0e5, t.valve_capacity_margin = 0.9;
     t.v_max_mps = 0.125, t.a_max_mps2 = 0.5, t.j_max_mps3 = 5.0, t.end_margin_m = 0.02;
     t.following_error_max_m = 0.01, t.pressure_max_Pa = 300.0e5, t.pressure_rate_max_Paps = 5.0e9;
-    t.position_rate_max_mps = 2.0, t.pressurize_timeout_s = 10.0, t.pressurize_dither_m = 3.0e-3;
+    t.position_rate_max_mps = 2.0, t.pressurize_timeout_s = 10.0, t.pressurize_dither_m = 3.0e-3, t.pressurize_dither_max_m = 12.0e-3;
     t.pressurize_period_s = 0.8, t.safe_valve_a_cmd = 0.0, t.safe_valve_b_cmd = 0.0;
     t.drive_enable_timeout_s = 0.2, t.speed_deviation_radps = 20.0, t.speed_deviation_time_s = 0.05;
     t.crosscheck_speed_min_radps = 20.0, t.crosscheck_displacement_m = 1.0e-3;
-    t.crosscheck_ratio_min = 0.5, t.crosscheck_ratio_max = 2.0;
+    t.crosscheck_ratio_min = 0.5, t.crosscheck_ratio_max = 2.0, t.crosscheck_pressure_min_Pa = 5.0e5;
     t.position_stuck_time_s = 0.0, t.pressure_stuck_time_s = 0.0;
     t.pressure_limit_Pa = 220.0e5, t.pressure_limit_time_constant_s = 0.02;
     t.quick_stop_a_mps2 = 2.0, t.quick_stop_j_mps3 = 50.0;
@@ -516,7 +516,7 @@ static void level_on_nan(void **unused) {
     svsdp_level_state_t s;
     assert_int_equal(svsdp_level_init(&cp.level, &s), SVSDP_OK);
     const svsdp_w2_t good_g = w2_at(&cp, 0.3, 20e5, 20e5); /* below pset: the level loop raises QH */
-    const svsdp_level_inputs_t good = {SVSDP_R(-1e-4), SVSDP_R(2e-5), SVSDP_R(1e-3)};
+    const svsdp_level_inputs_t good = {SVSDP_R(-1e-4), SVSDP_R(2e-5), SVSDP_R(1e-3), SVSDP_R(0.0)};
     svsdp_level_outputs_t o;
     for (int i = 0; i < 50; ++i) {
         svsdp_level_step(&cp.level, &s, &good_g, &good, &o);

@@ -55,10 +55,10 @@ def schedule(ctrl, geo: linear.Geometry) -> dict:
     return {"kad_m3psPa": kad[0], "capacitance_l_m3pPa": cap[0], "capacitance_h_m3pPa": c_h}
 
 
-def pressure_highpass_tau_s(ctrl) -> float | None:
-    """tau of the high-pass on pL if this build of the library has one."""
-    fields = [name for name, _ in ctrl.ffi.typeof("svsdp_motion_params_t").fields]
-    return ctrl.params.motion.pressure_lowpass.tau_s if "pressure_lowpass" in fields else None
+def pressure_highpass_tau_s(ctrl) -> float:
+    """tau of the high-pass on pL: the damping acts on pL less the static
+    load estimate, which low-passes pL with tau_load (svsdp/motion.h)."""
+    return float(ctrl.params.motion.load_time_constant_s)
 
 
 def motion_controller(ctrl, geo: linear.Geometry) -> control.StateSpace:
@@ -68,10 +68,8 @@ def motion_controller(ctrl, geo: linear.Geometry) -> control.StateSpace:
     ap = ctrl.params.decoupler.area_a_m2
     kp, ti = mo.position_pi.kp, mo.position_pi.ti_s
     k_x = control.ss(-ap * kp * (1 + 1 / (ti * s)))
-    k_p = -schedule(ctrl, geo)["kad_m3psPa"] * control.ss([], [], [], [[1.0]])
     tau = pressure_highpass_tau_s(ctrl)
-    if tau is not None:
-        k_p = control.ss(k_p * tau * s / (tau * s + 1))
+    k_p = control.ss(-schedule(ctrl, geo)["kad_m3psPa"] * tau * s / (tau * s + 1))
     return control.ss(control.ss([], [], [], [[1.0, 1.0]]) * control.append(k_x, k_p),
                       inputs=["x_m", "pL"], outputs=["QL_c"], name="motion")
 

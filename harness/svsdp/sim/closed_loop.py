@@ -183,7 +183,8 @@ def summary(scenario: Scenario, result: dict) -> dict:
     log, ctrl = result["log"], result["controller"]
     enabled = np.isin(ctrl["state"], [STATES.index(s) for s in ("READY", "TRACKING", "HOLD")])
     error = ctrl["x_ref_m"] - log["x_m"]
-    moving = ctrl["v_ref_mps"] != 0.0
+    # a move runs (not the PRESSURIZING strokes, which start from tank pressure)
+    moving = (ctrl["v_ref_mps"] != 0.0) & np.isin(ctrl["state"], MOVING_STATES)
     valve_refs = np.concatenate([ctrl["q_av_ref_m3ps"][enabled], ctrl["q_bv_ref_m3ps"][enabled]])
     info.update({
         "max_abs_tracking_error_m": float(np.max(np.abs(error[enabled]))) if enabled.any() else math.nan,

@@ -209,11 +209,14 @@ def assert_tracking_error(source, max_error_m: float = 0.5e-3, *, states=ENABLED
 
 def move_segments(source) -> list[tuple[int, int]]:
     """(start, end) sample indices of each move: where the velocity
-    reference is not 0 (end exclusive; a move still running at the end of the
+    reference is not 0, outside PRESSURIZING (end exclusive; a move still running at the end of the
     run ends with it)."""
     sig = signals(source)
     _need(sig, ("t_s", "v_ref_mps"), "move_segments")
-    moving = (sig["v_ref_mps"] != 0.0).astype(int)
+    moving = sig["v_ref_mps"] != 0.0
+    if "state" in sig:   # the PRESSURIZING strokes are no moves
+        moving &= sig["state"] != STATE_NAMES.index("PRESSURIZING")
+    moving = moving.astype(int)
     edges = list(np.flatnonzero(np.diff(moving)) + 1)
     starts = ([0] if moving[0] else []) + [int(i) for i in edges if moving[i]]
     ends = [int(i) for i in edges if not moving[i]] + ([len(moving)] if moving[-1] else [])

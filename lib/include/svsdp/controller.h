@@ -70,8 +70,9 @@ typedef struct {
     svsdp_real valve_capacity_margin;  /* fraction of the full-open flow QH may ask for, (0, 1] */
     svsdp_real safe_valve_a_cmd;         /* valve commands in DISABLED and FAULT, [0, 1] */
     svsdp_real safe_valve_b_cmd;
-    svsdp_real pressurize_dither_m;      /* amplitude of the pressurizing motion, >= 0 */
-    svsdp_real pressurize_period_s;      /* its period, > 0 */
+    svsdp_real pressurize_dither_m;      /* first amplitude of the pressurizing strokes, >= 0 */
+    svsdp_real pressurize_dither_max_m;  /* the amplitude grows up to this, >= pressurize_dither_m */
+    svsdp_real pressurize_period_s;      /* two strokes' time: speed = 4 amplitude / period, > 0 */
     int32_t load_hold_concept;           /* svsdp_hold_concept_t */
     svsdp_real hold_valve_settle_s;      /* time the PVLH valves need to close or open, > 0 */
     svsdp_real speed_limit_radps;        /* |wm_ref| limit, > 0 */
@@ -103,7 +104,11 @@ typedef struct {
     svsdp_supervisor_state_t supervisor;
     svsdp_real hold_x_m;                 /* position reference when not tracking */
     svsdp_real resume_target_m;          /* target of the move a HOLD interrupted */
-    svsdp_real dither_phase_s;
+    svsdp_real dither_center_m;          /* PRESSURIZING: the strokes' centre (the position at ENABLE) */
+    svsdp_real dither_amplitude_m;       /* ... their amplitude */
+    svsdp_real dither_deficit_Pa;        /* ... max(pset - pA, pset - pB) two strokes ago; < 0: none yet */
+    int32_t dither_direction;            /* ... +1 / -1: the next stroke's side */
+    int32_t dither_strokes;              /* ... strokes since the last comparison */
     svsdp_real last_x_ref_m;             /* last cycle's reference, for the following error */
     int32_t hold_phase;                  /* svsdp_hold_phase_t */
     svsdp_real hold_timer_s;             /* time in CLOSING or OPENING */

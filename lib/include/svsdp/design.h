@@ -63,12 +63,13 @@ typedef struct {
     svsdp_real pressure_max_Pa;           /* plausibility, gauge */
     svsdp_real pressure_rate_max_Paps;
     svsdp_real position_rate_max_mps;
-    svsdp_real pressurize_timeout_s, pressurize_dither_m, pressurize_period_s;
+    svsdp_real pressurize_timeout_s, pressurize_dither_m, pressurize_dither_max_m, pressurize_period_s;
     svsdp_real safe_valve_a_cmd, safe_valve_b_cmd;
     /* monitoring (svsdp/supervisor.h) */
     svsdp_real drive_enable_timeout_s;
     svsdp_real speed_deviation_radps, speed_deviation_time_s;
     svsdp_real crosscheck_speed_min_radps, crosscheck_displacement_m, crosscheck_ratio_min, crosscheck_ratio_max;
+    svsdp_real crosscheck_pressure_min_Pa;
     svsdp_real position_stuck_time_s, pressure_stuck_time_s; /* 0: off */
     /* limits and stops (svsdp/controller.h) */
     svsdp_real pressure_limit_Pa, pressure_limit_time_constant_s;

@@ -39,6 +39,8 @@ typedef struct {
 typedef struct {
     svsdp_real qh_min_m3ps, qh_max_m3ps; /* this cycle's bounds */
     svsdp_real dt_s;
+    svsdp_real pL_spread_Pa;             /* >= 0: keep both chambers up for any pL within this of
+                                            the measured one (PRESSURIZING: the strokes' friction swing) */
 } svsdp_level_inputs_t;
 
 typedef struct {
@@ -51,8 +53,10 @@ typedef struct {
 /* SVSDP_OK, SVSDP_E_NULL or SVSDP_E_PARAM. */
 int svsdp_level_init(const svsdp_level_params_t *params, svsdp_level_state_t *state);
 
-/* The level pressure reference for geometry and pressures g. */
-svsdp_real svsdp_level_reference(const svsdp_level_params_t *params, const svsdp_w2_t *g);
+/* The level pressure reference for geometry and pressures g that keeps the
+ * lower chamber at pset for any load pressure in [pL - pL_spread_Pa,
+ * pL + pL_spread_Pa]. */
+svsdp_real svsdp_level_reference(const svsdp_level_params_t *params, const svsdp_w2_t *g, svsdp_real pL_spread_Pa);
 
 /* One cycle; every output field is written on every path. A NaN/inf input
  * (a field of g or in; dt_s <= 0), or a reference that overflows: flags =

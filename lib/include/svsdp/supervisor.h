@@ -4,7 +4,7 @@
  * stop categories).
  *
  *   DISABLED --ENABLE (inputs fresh, no fault present)--> PRESSURIZING
- *   PRESSURIZING --(both chambers >= pset)--> READY
+ *   PRESSURIZING --(both chambers have reached pset, then the pressurizing motion at rest)--> READY
  *   READY --MOVE(target)--> TRACKING --(move finished)--> READY
  *   TRACKING or READY --HOLD--> HOLD --RESUME--> TRACKING (to the interrupted
  *   move's target; at once READY again when there was none)
@@ -152,6 +152,9 @@ typedef struct {
     svsdp_real crosscheck_displacement_m;  /* > 0: window: implied displacement compared at a time */
     svsdp_real crosscheck_ratio_min;       /* (0, 1): measured / implied displacement allowed ... */
     svsdp_real crosscheck_ratio_max;       /* (1, inf): ... within these bounds */
+    svsdp_real crosscheck_pressure_min_Pa; /* a window in which pA fell below this gauge pressure is
+                                              inconclusive: near tank pressure the anti-cavitation
+                                              valve feeds A and the air makes the oil soft */
     svsdp_real position_stuck_time_s;      /* >= 0: bit-identical position allowed this long (0: off) */
     svsdp_real pressure_stuck_time_s;      /* >= 0: the same for each pressure (0: off) */
     unsigned stop1_faults, stop2_faults;   /* SVSDP_FAULT_* reacting with STOP 1 / STOP 2 (disjoint,
@@ -168,6 +171,7 @@ typedef struct {
     int32_t stop_category;       /* svsdp_stop_category_t: STOPPING: of the stop; FAULT: of the reaction */
     int stop_for_fault;          /* STOPPING: 1 when a fault reaction, 0 when a request */
     int fault_holding;           /* FAULT with the drive enabled, holding (a STOP 2 reaction) */
+    int pset_reached;            /* PRESSURIZING: both chambers have been at pset at once */
     /* monitors */
     svsdp_real drive_wait_s;     /* time enabled without the power stage reporting enabled */
     int drive_was_ready;         /* it has reported enabled since the drive was enabled */
@@ -175,6 +179,7 @@ typedef struct {
     svsdp_real deviation_s;      /* how long |speed - model| has exceeded the tolerance */
     int window_open;             /* position cross-check window */
     svsdp_real window_x0_m, window_pump_m, window_compression_m;
+    svsdp_real window_pA_min_Pa;  /* the lowest pA in the window */
     svsdp_real stuck_s[3];       /* how long x, pA, pB have been bit-identical */
 } svsdp_supervisor_state_t;
 
@@ -189,7 +194,8 @@ typedef struct {
     svsdp_real following_error_m;
     int following_suspended;     /* the pressure limit holds the motion back */
     int move_finished;           /* the trajectory is at rest at its target */
-    int stopped;                 /* STOPPING: the stop trajectory is at rest */
+    int stopped;                 /* the trajectory is at rest (STOPPING: the stop's; PRESSURIZING: the
+                                    pressurizing motion's, back at its centre) */
     unsigned external_faults;    /* SVSDP_FAULT_* bits from the caller */
     unsigned control_faults;     /* SVSDP_FAULT_CONTROL_INVALID from the blocks */
     svsdp_real dt_s;
