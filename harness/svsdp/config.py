@@ -102,6 +102,20 @@ def parse_overrides(items: list[str] | None) -> dict[str, dict[str, Any]]:
     return out
 
 
+def parse_perturb(items: list[str] | None) -> dict[str, Any]:
+    """`--perturb dotted.plant.key=value` items -> {dotted.key: value}: the
+    plant simulated apart from the one the controller is designed on
+    (svsdp.sim.run.run_scenario). Values as for --set."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, text = item.partition("=")
+        if not sep or not key or key.startswith("plant."):
+            raise ConfigError("--perturb", item, "expected KEY=VALUE, KEY a configs/plant.yaml key without "
+                                                 "'plant.' (e.g. fluid.bulk_modulus_oil=6.1e8)")
+        out[key] = yaml.safe_load(text)
+    return out
+
+
 def load_checked(path: str | pathlib.Path, expected: dict[str, str], overrides: dict | None = None) -> dict[str, float]:
     """A config file of quantities only: overrides {dotted.key: value} applied
     first, then every key known to `expected` {key: unit}, its unit and

@@ -9,13 +9,14 @@ from ..config import ConfigError
 
 
 def cmd_simulate(args) -> int:
-    from ..config import parse_overrides
+    from ..config import parse_overrides, parse_perturb
     from ..sim.run import run_scenario
 
     if args.drive == "vcd" and args.mcap:
         raise ConfigError("--mcap", args.mcap, "MCAP logs are written for --drive svsdp (the VCD has --summary, --plot)")
     run = run_scenario(args.scenario, parse_overrides(args.set), plant_yaml=args.plant,
-                       controller_yaml=args.controller, real=args.real, progress=not args.quiet, drive=args.drive)
+                       controller_yaml=args.controller, real=args.real, progress=not args.quiet, drive=args.drive,
+                       perturb=parse_perturb(args.perturb), design_plant_yaml=args.design_plant)
     sc, result, info = run.scenario, run.result, run.summary
     if args.summary:
         pathlib.Path(args.summary).write_text(json.dumps(info, indent=2) + "\n")
@@ -90,6 +91,12 @@ def register(subparsers) -> None:
     sim.add_argument("--set", action="append", metavar="DOC.KEY=VALUE",
                      help="override a config value, DOC = plant, controller or scenario "
                           "(e.g. controller.estimates.friction_scale=0.8); repeatable")
+    sim.add_argument("--perturb", action="append", metavar="KEY=VALUE",
+                     help="simulate the plant with this configs/plant.yaml value but design the controller "
+                          "without it (e.g. fluid.bulk_modulus_oil=6.1e8; --set plant.KEY changes both); "
+                          "repeatable")
+    sim.add_argument("--design-plant", metavar="FILE.yaml",
+                     help="plant YAML the controller is designed on (default: the simulated one, --plant)")
     sim.add_argument("--controller", help="controller YAML (default configs/controller.yaml)")
     sim.add_argument("--real", choices=("double", "float"), default="double",
                      help="the library build to run (svsdp_real)")
