@@ -14,12 +14,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     # one module per command group, each registering its own subcommands
-    from . import analyze, identify_drive, identify_plant, record, simulate
+    from . import analyze, identify_drive, identify_plant, record, simulate, sweep
     simulate.register(sub)            # simulate
     analyze.register(sub)             # analyze linearize, poles, rga, margins, power
     identify_drive.register(sub)      # excite, identify drive (creates `identify`)
     identify_plant.register(sub)      # identify plant (adds to `identify`)
     record.register(sub)              # record, report
+    sweep.register(sub)               # sweep
     return parser
 
 
