@@ -59,7 +59,7 @@ IO_SIM_SO := $(BUILD)/lib/svsdp-io-sim.so
 RUNTIME_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
 	-Iruntime/src -Ilib/include -Ihosted/include -I$(GEN)
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi runtime runtime-test test run bench clean fuzz fuzz-smoke
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
@@ -294,6 +294,13 @@ test: all lib-test lib-abi runtime-test $(RUNTIME_TEST_TOOLS) fuzz-smoke
 run: all
 	@mkdir -p $(BUILD)/run
 	$(RUNTIME_BIN) --config configs/runtime.yaml --io sim --summary $(BUILD)/run/runtime-summary.json
+
+# The robustness acceptance sweep (docs/sweep.md): fig. 9 on 1000 plants and
+# loads drawn from configs/spreads/machines.yaml, on a local Dask cluster;
+# the table, summary and figures in build/sweep/fig9-tracking-1/.
+SWEEP_SAMPLES ?= 1000
+sweep: all
+	$(VENV)/bin/svsdp sweep fig9-tracking --samples $(SWEEP_SAMPLES) --seed 1 --out $(BUILD)/sweep/fig9-tracking-1
 
 $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsdp_double.a
 	@mkdir -p $(dir $@)

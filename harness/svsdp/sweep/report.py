@@ -87,11 +87,12 @@ def sensitivity(spread: Spread, frame) -> list[dict]:
 
 def worst_order(frame, n: int) -> list[int]:
     """The n worst rows: the failed samples first, then by max error
-    (a missing error, the loop never tracked, counts as the largest)."""
+    (a missing error, the loop never tracked, counts as the largest), then
+    by sample index."""
     error = frame[ERROR].to_numpy(dtype=float)
     failed = (frame["failure"] != "").to_numpy()
-    key = np.lexsort((np.where(np.isnan(error), np.inf, error), failed))   # last key first: failed, then error
-    return [int(i) for i in key[::-1][:n]]
+    key = [(not failed[i], -(math.inf if math.isnan(error[i]) else error[i]), i) for i in range(len(frame))]
+    return [k[2] for k in sorted(key)[:n]]
 
 
 def _stats(values: np.ndarray) -> dict:
