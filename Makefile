@@ -295,12 +295,14 @@ run: all
 	@mkdir -p $(BUILD)/run
 	$(RUNTIME_BIN) --config configs/runtime.yaml --io sim --summary $(BUILD)/run/runtime-summary.json
 
-# The robustness acceptance sweep (docs/sweep.md): fig. 9 on 1000 plants and
-# loads drawn from configs/spreads/machines.yaml, on a local Dask cluster;
-# the table, summary and figures in build/sweep/fig9-tracking-1/.
+# The robustness acceptance sweep (docs/sweep.md): the fig. 9 program from
+# tank pressure (fig9-load-push, its 24 s leave room to pressurize under
+# load) on 1000 plants and static loads drawn from configs/spreads/machines.yaml
+# (the spread replaces the scenario's load), on a local Dask cluster; the
+# table, summary and figures in build/sweep/fig9-load-1/.
 SWEEP_SAMPLES ?= 1000
 sweep: all
-	$(VENV)/bin/svsdp sweep fig9-tracking --samples $(SWEEP_SAMPLES) --seed 1 --out $(BUILD)/sweep/fig9-tracking-1
+	$(VENV)/bin/svsdp sweep fig9-load-push --samples $(SWEEP_SAMPLES) --seed 1 --out $(BUILD)/sweep/fig9-load-1
 
 $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsdp_double.a
 	@mkdir -p $(dir $@)
