@@ -97,7 +97,7 @@ def run(svsdp_run):
 
 
 def test_tracking_too_strict(run):
-    assert_tracking_error(run, max_error_m=0.05e-3)
+    assert_tracking_error(run, max_error_m=0.01e-3)
 
 
 def test_pressure_floor_too_strict(run):
@@ -113,13 +113,14 @@ def test_a_failing_criterion_reports_time_and_value(pytester):
     result = run_user_tests(pytester, FAILING)
     result.assert_outcomes(failed=3)
     out = result.stdout.str()
-    tracking = re.search(r"AssertionError: tracking error (\d+\.\d+) mm at t = (\d+\.\d+) s exceeds 0\.050 mm "
+    tracking = re.search(r"AssertionError: tracking error (\d+\.\d+) mm at t = (\d+\.\d+) s exceeds 0\.010 mm "
                          r"\(state TRACKING; x_ref \d+\.\d+ m, x \d+\.\d+ m; (\d+) samples fail, the first at "
                          r"t = (\d+\.\d+) s\)", out)
     assert tracking, out
     worst_mm, t_worst, count, t_first = float(tracking[1]), float(tracking[2]), int(tracking[3]), float(tracking[4])
     # the worst is the run summary's maximum, at a time inside the run
-    assert worst_mm == pytest.approx(0.175, abs=0.01)
+    from svsdp.sim.run import run_scenario
+    assert worst_mm == pytest.approx(run_scenario("fig9-tracking").summary["max_abs_tracking_error_m"] * 1e3, abs=1e-3)
     assert 0.0 < t_first <= t_worst < 17.5 and count > 1
     pressure = re.search(r"AssertionError: lower chamber pressure (\d+\.\d+) bar \(chamber [AB]\) at "
                          r"t = (\d+\.\d+) s is below 40\.00 bar \(from 0\.5 s after the move start\) in move "

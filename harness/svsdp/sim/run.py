@@ -59,6 +59,8 @@ def run_scenario(name_or_path: str, overrides: dict | None = None, plant_yaml=No
         design_params = load_params(pathlib.Path(design_plant_yaml or plant_file), plant_overrides)
     controller_file = pathlib.Path(controller_yaml or paths.config_dir() / "controller.yaml")
     if drive == "vcd":
+        if sc.mode != "closed-loop":
+            raise ConfigError(sc.path, "mode", f"--drive vcd runs closed-loop scenarios, not {sc.mode}")
         from . import vcd
         values = controller_mod.load_config(controller_file, overrides.get("controller"))
         result = vcd.run_vcd(sc, plant_params, vcd.load_values(vcd_yaml, overrides.get("vcd")), values)
