@@ -240,6 +240,8 @@ def test_perturb_checked_like_set(tmp_path):
     with pytest.raises(ConfigError) as info:
         run_scenario(SCENARIO, perturb={"fluid.bulk_modulus_oil": 6.1e3})
     assert info.value.key == "fluid.bulk_modulus_oil" and "6100 Pa" in info.value.reason
+    with pytest.raises(ConfigError, match="--drive svsdp"):
+        run_scenario(SCENARIO, perturb={"mechanics.moving_mass": 700.0}, drive="vcd")
     proc = cli("simulate", SCENARIO, "--perturb", "mechanics.moving_mass=-5", expect=(2,))
     assert "mechanics.moving_mass" in proc.stderr and "-5 kg" in proc.stderr
 
@@ -252,7 +254,7 @@ def test_perturb_checked_like_set(tmp_path):
 def local_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep-local")
     cli("--quiet", "sweep", SCENARIO, "--samples", str(N_SAMPLES), "--seed", str(SEED), "--out", str(out),
-        "--workers", "2")
+        "--workers", "2", "--worst", str(N_SAMPLES))   # every sample with its command
     return out
 
 
@@ -343,6 +345,8 @@ def test_worst_sample_reproduces_alone(local_sweep, tmp_path):
     assert summary["samples"] == N_SAMPLES and summary["seed"] == SEED
     assert summary["failures"]["any"] == int((table["failure"] != "").sum())
     worst = summary["worst"]
+    assert sorted(w["index"] for w in worst) == list(range(N_SAMPLES))
+    # the worst, and the worst of those that tracked (the whole loop ran)
     picks = {worst[0]["index"]: worst[0]}
     tracked = [w for w in worst if math.isfinite(w["max_abs_tracking_error_m"])]
     if tracked:
@@ -386,3 +390,27 @@ def test_sweep_outputs(local_sweep, tmp_path):
             assert table[column].to_numpy().tobytes() == back[column].to_numpy(dtype=float).tobytes(), column
         else:
             assert [str(v) for v in table[column]] == [str(v) for v in back[column]], column
+
+
+def test_trajectory_speed_is_a_controller_setting(tmp_path, nominal_plant):
+    """scenario.trajectory.v_max: each sample's controller values carry it,
+    and its command sets it; the plant stays nominal."""
+    from svsdp.sweep import sample, spread
+
+    path = tmp_path / "spread.yaml"
+    path.write_text("scenario:\n  trajectory.v_max: {distribution: uniform, low: 0.08, high: 0.15, unit: m/s, "
+                    "ref: test}\n")
+    s = spread.load(path, nominal_plant)
+    draws = s.draw(3, 5)
+    items = sample.prepare(s, draws, CONFIGS / "plant.yaml", {}, CONFIGS / "controller.yaml",
+                           CONFIGS / "scenarios" / f"{SCENARIO}.yaml")
+    for item, v in zip(items, draws["scenario.trajectory.v_max"]):
+        assert item.controller_values["trajectory.v_max"] == v and item.plant_params == nominal_plant
+        assert item.scenario_overrides == {}
+        setup = sample.Setup(SCENARIO, str(CONFIGS / "scenarios" / f"{SCENARIO}.yaml"), nominal_plant)
+        argv = sample.reproduce_argv(setup, s, item.values)
+        assert argv == ["svsdp", "simulate", SCENARIO, "--set", f"controller.trajectory.v_max={float(v)!r}"]
+    path.write_text("scenario:\n  trajectory.v_max: {distribution: uniform, low: 0.0, high: 0.15, unit: m/s, "
+                    "ref: test}\n")   # v_max > 0
+    with pytest.raises(ConfigError, match=r"low 0 m/s outside the key's valid range \(0, 10\] m/s"):
+        spread.load(path, nominal_plant)

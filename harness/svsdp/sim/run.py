@@ -59,6 +59,8 @@ def run_scenario(name_or_path: str, overrides: dict | None = None, plant_yaml=No
         design_params = load_params(pathlib.Path(design_plant_yaml or plant_file), plant_overrides)
     controller_file = pathlib.Path(controller_yaml or paths.config_dir() / "controller.yaml")
     if drive == "vcd":
+        if sc.mode != "closed-loop":
+            raise ConfigError(sc.path, "mode", f"--drive vcd runs closed-loop scenarios, not {sc.mode}")
         from . import vcd
         values = controller_mod.load_config(controller_file, overrides.get("controller"))
         result = vcd.run_vcd(sc, plant_params, vcd.load_values(vcd_yaml, overrides.get("vcd")), values)
@@ -85,7 +87,7 @@ def simulate(sc: scenario_mod.Scenario, plant_params: dict, controller_values: d
     if sc.mode == "open-loop":
         result = run_open_loop(sc, plant)
         return Run(sc, result, open_summary(sc, result), plant_params, None, None)
-    key = design_key(design_params, controller_values, real)
+    key = design_key(design_params, controller_values, real) if designs is not None else None
     ctrl = designs.get(key) if designs is not None else None
     if ctrl is None:
         ctrl = controller_mod.Controller(design_params, controller_values, real=real)

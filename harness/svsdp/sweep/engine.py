@@ -21,6 +21,7 @@ from typing import Iterator
 from .sample import Sample, Setup, run_chunk
 
 CHUNK_SIZE = 10   # samples per task at most: a fig9 sample runs 0.1-0.5 s, a task costs the scheduler about 1 ms
+CONNECT_TIMEOUT_S = 30   # to an existing scheduler
 TASKS_PER_WORKER = 4   # at least, when there are enough samples: no worker left idle at the end
 
 
@@ -38,9 +39,19 @@ def client(scheduler: str | None = None, workers: int | None = None) -> Iterator
     (default os.cpu_count()), one thread each, closed afterwards."""
     from distributed import Client, LocalCluster
 
+    from ..config import ConfigError
+
     if scheduler:
+        if workers:
+            raise ConfigError("--workers", str(workers), "sets the local cluster's size; an existing cluster "
+                                                         "(--scheduler) has the workers it has")
         path = pathlib.Path(scheduler)
-        with (Client(scheduler_file=str(path)) if path.is_file() else Client(scheduler)) as c:
+        try:
+            c = Client(scheduler_file=str(path), timeout=CONNECT_TIMEOUT_S) if path.is_file() else \
+                Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError("--scheduler", scheduler, f"no Dask scheduler there ({exc})") from None
+        with c:
             yield c
         return
     # on the loopback interface (LocalCluster's default host); no dashboard,
