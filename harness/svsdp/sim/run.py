@@ -87,7 +87,7 @@ def simulate(sc: scenario_mod.Scenario, plant_params: dict, controller_values: d
     if sc.mode == "open-loop":
         result = run_open_loop(sc, plant)
         return Run(sc, result, open_summary(sc, result), plant_params, None, None)
-    key = design_key(design_params, controller_values, real)
+    key = design_key(design_params, controller_values, real) if designs is not None else None
     ctrl = designs.get(key) if designs is not None else None
     if ctrl is None:
         ctrl = controller_mod.Controller(design_params, controller_values, real=real)
