@@ -62,3 +62,20 @@ def test_pressurizing_from_tank_pressure_reaches_pset_under_load(svsdp_run, load
     both = (log["pA_Pa"][:first] >= pset) & (log["pB_Pa"][:first] >= pset)
     assert np.any(both & pressurizing)
     assert abs(log["x_m"][first] - 0.05) < 0.5e-3
+
+
+def test_a_sweep_over_the_machine_spread_tracks_within_half_a_millimetre(tmp_path):
+    """A small version of the acceptance sweep (`make sweep`: 1000 samples):
+    40 plants and static loads of -20 .. +20 kN from configs/spreads/machines.yaml,
+    the controller designed on the nominal plant, each run from tank
+    pressure: no fault, every program done, every max error within 0.5 mm."""
+    from svsdp.sweep.run import run_sweep
+
+    sweep = run_sweep("fig9-load-push", 40, 11, out=tmp_path / "sweep", progress=False, figures=False)
+    assert sweep.summary["failures"]["any"] == 0, sweep.summary["failures"]
+    table = sweep.table
+    assert len(table) == 40
+    assert (table["final_state"] == "READY").all()
+    loads = table["scenario.load_force [N]"]
+    assert loads.min() < -10e3 and loads.max() > 10e3       # the draws span pulling and pushing loads
+    assert sweep.summary["max_abs_tracking_error_m"]["max"] <= 0.5e-3

@@ -292,14 +292,14 @@ def test_pressurizing_strokes_grow_while_the_pressure_does_not_rise(d, cv):
 
 
 def test_pressurizing_strokes_keep_their_amplitude_while_the_pressure_rises(d, cv):
-    """Progress (the deficit falls by more than a quarter per two strokes):
+    """Progress (the deficit falls by more than half per two strokes):
     the amplitude stays at its first value."""
     d.to("PRESSURIZING")
     amp0, period = cv["supervisor.pressurize_dither"], cv["supervisor.pressurize_period"]
     refs = []
     deficit = 25.0e5
     for _ in range(int(6 * period / DT)):
-        deficit *= 0.999          # -63 % per second: more than a quarter per period
+        deficit *= 0.999          # -63 % per second: more than half per two strokes (about 1 s)
         d.pA = d.pB = 30.0e5 - deficit
         refs.append(d.step().x_ref_m)
     refs = np.array(refs)

@@ -88,7 +88,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
  * generator (the motion controller gets their velocity and acceleration, the
  * piston follows them closely and ends at rest); after every two strokes the
  * pressure deficit max(pset - pA, pset - pB) is compared with the one two
- * strokes before and, unless it fell by a quarter, the amplitude grows by
+ * strokes before and, unless it fell by half, the amplitude grows by
  * half, up to pressurize_dither_max_m; the speed is 4 amplitude / period.
  * Once both pressures reach pset a last stroke returns to the centre, and
  * the supervisor goes READY there (sup.stopped). Targets stay within the
@@ -100,7 +100,7 @@ static void plan_dither_stroke(const svsdp_controller_params_t *p, svsdp_control
     if (!s->supervisor.pset_reached && !(in->pA_Pa >= pset && in->pB_Pa >= pset)) {
         if (s->dither_strokes >= 2) {
             const svsdp_real deficit = svsdp_fmax(pset - in->pA_Pa, pset - in->pB_Pa);
-            if (s->dither_deficit_Pa >= SVSDP_R(0.0) && deficit > SVSDP_R(0.75) * s->dither_deficit_Pa) {
+            if (s->dither_deficit_Pa >= SVSDP_R(0.0) && deficit > SVSDP_R(0.5) * s->dither_deficit_Pa) {
                 s->dither_amplitude_m = svsdp_fmin(SVSDP_R(1.5) * s->dither_amplitude_m, p->pressurize_dither_max_m);
             }
             s->dither_deficit_Pa = deficit;
@@ -369,12 +369,20 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             /* level: QH within the feasibility bound and the valve capacity */
             svsdp_real qh_min, qh_max;
             svsdp_controller_qh_bounds(p, &s->scm, &g, ql, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
-            /* pressurizing strokes swing pL by twice the friction: the level
-             * keeps both chambers up on either stroke, not on this one only
-             * (else what one stroke pumps in, the valves let out on the next) */
-            const svsdp_real spread = s->supervisor.state == SVSDP_STATE_PRESSURIZING
-                                          ? SVSDP_R(2.0) * p->motion.coulomb_friction_N / dec->area_a_m2
-                                          : SVSDP_R(0.0);
+            /* pressurizing strokes swing pL by twice the force they need
+             * (friction at their speed, the mass at the acceleration limit):
+             * the level keeps both chambers up on either stroke, not on this
+             * one only (else what one stroke pumps in, the valves let out on
+             * the next) */
+            svsdp_real spread = SVSDP_R(0.0);
+            if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
+                const svsdp_real v = svsdp_fmin(p->trajectory.v_max_mps,
+                                                SVSDP_R(4.0) * s->dither_amplitude_m / p->pressurize_period_s);
+                const svsdp_motion_params_t *mo = &p->motion;
+                spread = SVSDP_R(2.0) *
+                         (mo->coulomb_friction_N + mo->viscous_friction_Nspm * v + mo->moving_mass_kg * p->trajectory.a_max_mps2) /
+                         dec->area_a_m2;
+            }
             svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s, spread};
             svsdp_level_outputs_t lout;
             svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);

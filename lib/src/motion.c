@@ -85,28 +85,38 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     svsdp_pi_step(&p->position_pi, &pi, &pin, &pout);
 
     /* static load: the load pressure beyond the friction-and-inertia
-     * feed-forward, low-passed with load_time_constant_s, so that the
-     * damping acts on pL's transients only (a high-pass of pL with that
-     * corner). It is learnt while moving too: a load that changes during a
-     * move (or PRESSURIZING's strokes under a load) would otherwise be
-     * fought by the damping until the PI caught up (0 -> 20 kN during a fig. 9
-     * move: 10 mm of following error). At standstill friction can hold up to
-     * F_C/Ap: a pressure within that band is not taken for a load (the
-     * breakaway keeps its damping; a plain high-pass on pL worsened it), one
-     * beyond twice the band is the load in full, with a linear blend between. */
+     * feed-forward, low-passed with load_time_constant_s while the
+     * reference moves, so that the damping acts on pL's transients only (a
+     * high-pass of pL with that corner). Learnt while moving, where the
+     * feed-forward knows the friction: a load that changes during a move is
+     * followed (frozen, 0 -> 20 kN during a fig. 9 move gave 10 mm of
+     * following error), and PRESSURIZING's strokes learn the load before
+     * READY. Held at standstill, where stiction can hold anything within
+     * +-F_S/Ap and the pressure tells the load only beyond it: learnt there,
+     * a 3.7 kN load was taken with the stiction on top, and the breakaway
+     * after it missed by 1.4 mm. The first valid cycle sets it from the
+     * measurement (enable under load without a bump): a pressure within
+     * F_C/Ap is not taken for a load, one beyond twice that is the load in
+     * full, with a linear blend between. */
     const svsdp_real pL_static = g->pL_Pa - pL_ff;
     const svsdp_real band = p->coulomb_friction_N / ap;
     const int standstill = in->v_ref_mps == SVSDP_R(0.0) && in->a_ref_mps2 == SVSDP_R(0.0);
-    const svsdp_real weight =
-        band > SVSDP_R(0.0) && standstill
-            ? svsdp_fmin(svsdp_fmax((svsdp_fabs(pL_static) - band) / band, SVSDP_R(0.0)), SVSDP_R(1.0))
-            : SVSDP_R(1.0);
-    const svsdp_real beyond = weight * pL_static;
     svsdp_real load = state->pL_load_Pa;
+    svsdp_real target = pL_static;
     if (!state->load_known) {
-        load = beyond;
+        /* within the band not a load, beyond twice the band all of it */
+        const svsdp_real weight =
+            band > SVSDP_R(0.0)
+                ? svsdp_fmin(svsdp_fmax((svsdp_fabs(pL_static) - band) / band, SVSDP_R(0.0)), SVSDP_R(1.0))
+                : SVSDP_R(1.0);
+        load = weight * pL_static;
     } else {
-        load += in->dt_s / (p->load_time_constant_s + in->dt_s) * (beyond - load);
+        if (standstill) {
+            /* the load lies within the band about the pressure: move the
+             * estimate only as far as it must to get there */
+            target = svsdp_fmin(svsdp_fmax(load, pL_static - band), pL_static + band);
+        }
+        load += in->dt_s / (p->load_time_constant_s + in->dt_s) * (target - load);
     }
 
     const svsdp_real v_ff = in->v_ref_mps + p->drive_lag_s * in->a_ref_mps2;

@@ -161,7 +161,12 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
         } else if (svsdp_fabs(s->window_pump_m) >= p->crosscheck_displacement_m &&
                    (in->held & SVSDP_STALE_POSITION) == 0u) { /* compare with a fresh position only */
             const svsdp_real implied = s->window_pump_m - s->window_compression_m;
-            const int conclusive = svsdp_fabs(s->window_compression_m) <= SVSDP_R(0.5) * svsdp_fabs(s->window_pump_m) &&
+            /* the compression is estimated with the oil's beta; with air in
+             * it the oil is up to four times softer at low pressure (air x3
+             * at 5 bar), so even four times the estimate must stay below
+             * half the pump's travel */
+            const int conclusive = SVSDP_R(4.0) * svsdp_fabs(s->window_compression_m) <=
+                                       SVSDP_R(0.5) * svsdp_fabs(s->window_pump_m) &&
                                    s->window_pA_min_Pa >= p->crosscheck_pressure_min_Pa;
             const svsdp_real ratio = (in->x_m - s->window_x0_m) / implied;
             if (conclusive && !(ratio >= p->crosscheck_ratio_min && ratio <= p->crosscheck_ratio_max)) {

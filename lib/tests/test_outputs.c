@@ -172,7 +172,7 @@ static void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t *tp) {
     t.valve_dp_min_Pa = 1.0e5, t.valve_capacity_margin = 0.9;
     t.v_max_mps = 0.125, t.a_max_mps2 = 0.5, t.j_max_mps3 = 5.0, t.end_margin_m = 0.02;
     t.following_error_max_m = 0.01, t.pressure_max_Pa = 300.0e5, t.pressure_rate_max_Paps = 5.0e9;
-    t.position_rate_max_mps = 2.0, t.pressurize_timeout_s = 10.0, t.pressurize_dither_m = 3.0e-3, t.pressurize_dither_max_m = 12.0e-3;
+    t.position_rate_max_mps = 2.0, t.pressurize_timeout_s = 10.0, t.pressurize_dither_m = 3.0e-3, t.pressurize_dither_max_m = 20.0e-3;
     t.pressurize_period_s = 0.8, t.safe_valve_a_cmd = 0.0, t.safe_valve_b_cmd = 0.0;
     t.drive_enable_timeout_s = 0.2, t.speed_deviation_radps = 20.0, t.speed_deviation_time_s = 0.05;
     t.crosscheck_speed_min_radps = 20.0, t.crosscheck_displacement_m = 1.0e-3;

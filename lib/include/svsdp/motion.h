@@ -8,9 +8,10 @@
  *   pL_load: estimate of the static load pressure (an external force such
  *            as a 20 kN weight): pL - pL_ff once it is beyond what Coulomb
  *            friction can hold (none within F_C/Ap, all beyond 2 F_C/Ap,
- *            blended between; the blend at standstill only), low-passed
- *            with time constant tau_load, moving or not, set from the
- *            first measurement.
+ *            blended between) at the first measurement; then low-passed
+ *            with time constant tau_load while the reference moves (where
+ *            the feed-forward knows the friction) and held while it stands
+ *            still (where stiction hides the load).
  *
  * Kad(x) gives the load-pressure loop the damping ratio zeta at the measured
  * position (scheduled, since the hydraulic stiffness triples from mid stroke
