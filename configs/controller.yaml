@@ -35,7 +35,7 @@ supervisor:
   position_rate_max: {value: 2.0, unit: m/s, status: design, ref: PM}
   pressurize_timeout: {value: 10.0, unit: s, status: design, ref: PM}
   pressurize_dither: {value: 3.0e-3, unit: m, status: design, ref: PM, note: "first amplitude of the pressurizing motion"}
-  pressurize_dither_max: {value: 20.0e-3, unit: m, status: design, ref: PM, note: "the amplitude grows by half each period the pressure deficit fell by less than half, up to this (100 mm/s at the period below): a 20 kN load with pump leakages x2 needs it"}
+  pressurize_dither_max: {value: 20.0e-3, unit: m, status: design, ref: PM, note: "the amplitude doubles each period the pressure deficit fell by less than half, up to this (100 mm/s at the period below): a 20 kN load with pump leakages x2 needs it"}
   pressurize_period: {value: 0.8, unit: s, status: design, ref: PM, note: "two strokes' time: the speed is 4 amplitude / period (15 mm/s first)"}
   safe_valve_a_cmd: {value: 0.0, unit: "1", status: design, ref: PM, note: "closed: keep the load where it is"}
   safe_valve_b_cmd: {value: 0.0, unit: "1", status: design, ref: PM}

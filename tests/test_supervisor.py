@@ -281,14 +281,22 @@ def test_pressurizing_strokes_about_the_enable_position(d, cv):
 
 
 def test_pressurizing_strokes_grow_while_the_pressure_does_not_rise(d, cv):
-    """No progress (the pressures held below pset): the amplitude grows by
-    half every two strokes, up to pressurize_dither_max, not beyond."""
+    """No progress (the pressures held below pset): the first two pairs of
+    strokes at the first amplitude (the second pair is the first compared),
+    then the amplitude doubles every pair, up to pressurize_dither_max."""
     d.to("PRESSURIZING")
     amp0, amp_max = cv["supervisor.pressurize_dither"], cv["supervisor.pressurize_dither_max"]
-    refs, _ = _strokes(d, 20 * cv["supervisor.pressurize_period"])
-    assert refs.max() - X0 == pytest.approx(amp_max, rel=0.02)
-    assert X0 - refs.min() == pytest.approx(amp_max, rel=0.02)
-    assert amp_max > 2 * amp0     # the test shows growth
+    refs, speeds = _strokes(d, 20 * cv["supervisor.pressurize_period"])
+    offset = refs - X0
+    # the stroke ends: where the reference comes to rest away from the centre
+    ends = [offset[k] for k in range(1, len(refs) - 1)
+            if speeds[k] == 0.0 and speeds[k - 1] > 0.0 and abs(offset[k]) > 1e-6]
+    expected = [amp0, amp0, amp0, amp0, 2 * amp0, 2 * amp0, 4 * amp0, 4 * amp0]
+    expected += [min(8 * amp0, amp_max)] * (len(ends) - len(expected))
+    assert len(ends) >= 12
+    np.testing.assert_allclose(np.abs(ends), expected, rtol=0, atol=1e-6)   # float: 3e-8 m steps here
+    assert np.all(np.sign(ends[1:]) == -np.sign(ends[:-1]))    # alternating sides
+    assert amp_max < 8 * amp0     # the test shows the cap
 
 
 def test_pressurizing_strokes_keep_their_amplitude_while_the_pressure_rises(d, cv):

@@ -88,8 +88,8 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
  * generator (the motion controller gets their velocity and acceleration, the
  * piston follows them closely and ends at rest); after every two strokes the
  * pressure deficit max(pset - pA, pset - pB) is compared with the one two
- * strokes before and, unless it fell by half, the amplitude grows by
- * half, up to pressurize_dither_max_m; the speed is 4 amplitude / period.
+ * strokes before and, unless it fell by half, the amplitude doubles,
+ * up to pressurize_dither_max_m; the speed is 4 amplitude / period.
  * Once both pressures reach pset a last stroke returns to the centre, and
  * the supervisor goes READY there (sup.stopped). Targets stay within the
  * software end limits, or within where the piston started. Called at rest. */
@@ -101,7 +101,7 @@ static void plan_dither_stroke(const svsdp_controller_params_t *p, svsdp_control
         if (s->dither_strokes >= 2) {
             const svsdp_real deficit = svsdp_fmax(pset - in->pA_Pa, pset - in->pB_Pa);
             if (s->dither_deficit_Pa >= SVSDP_R(0.0) && deficit > SVSDP_R(0.5) * s->dither_deficit_Pa) {
-                s->dither_amplitude_m = svsdp_fmin(SVSDP_R(1.5) * s->dither_amplitude_m, p->pressurize_dither_max_m);
+                s->dither_amplitude_m = svsdp_fmin(SVSDP_R(2.0) * s->dither_amplitude_m, p->pressurize_dither_max_m);
             }
             s->dither_deficit_Pa = deficit;
             s->dither_strokes = 0;
