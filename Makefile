@@ -45,6 +45,16 @@ HOSTED_OBJ := $(patsubst hosted/src/%.c,$(BUILD)/obj/hosted/%.o,$(HOSTED_SRC))
 HOSTED_LIB := $(BUILD)/lib/libsvsdp_hosted.a
 ROLLOUT_OBJ := $(BUILD)/obj/hosted/rollout.o
 
+# The CANopen master core (C11, frame level, no I/O): unit tests under
+# ASan + UBSan, and a shared object for the cross-check against
+# python-canopen (tests/test_canopen_core.py, cffi ABI mode).
+CO_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -Wconversion -Iruntime/canopen/include
+CO_SRC := $(wildcard runtime/canopen/src/*.c)
+CO_HDR := $(wildcard runtime/canopen/include/co/*.h)
+CO_TESTS := $(wildcard runtime/tests/test_co_*.c)
+CO_TEST_BINS := $(patsubst runtime/tests/%.c,$(BUILD)/tests/%,$(CO_TESTS))
+CO_TEST_SO := $(BUILD)/lib/libsvsdp_canopen_test.so
+
 # The cyclic runtime (C11, POSIX): its own sources, the code generated from
 # the DBC (cantools) and the IDL (idlc), the library, the plant (sim I/O).
 RUNTIME_SRC := $(filter-out runtime/src/rt_io_sim.c,$(wildcard runtime/src/*.c))
@@ -67,7 +77,7 @@ LIB_EXT_STAMPS := $(foreach r,$(REALS),$(BUILD)/.lib-cffi-$(r))
 # The field tables of the public structs, from the headers, for the C tests.
 LIB_FIELDS := $(BUILD)/gen-lib/svsdp_fields.h
 
-all: deps lib $(LIB_EXT_STAMPS) $(RUNTIME_BIN) $(IO_SIM_SO)
+all: deps lib $(LIB_EXT_STAMPS) $(RUNTIME_BIN) $(IO_SIM_SO) $(CO_TEST_SO)
 
 deps: deps-apt deps-venv
 
@@ -196,7 +206,7 @@ runtime: deps $(RUNTIME_BIN)
 # Runtime test programs: C unit tests (cmocka) and the helpers the pytest
 # suites start as processes.
 RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan $(BUILD)/tests/test_slcan \
-	$(BUILD)/tests/test_commands
+	$(BUILD)/tests/test_commands $(CO_TEST_BINS)
 RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo $(BUILD)/tests/slcan_loop $(BUILD)/tests/slcan_rig
 CAN_SRC := runtime/src/rt_io_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c runtime/src/rt_socketcan.c
 
@@ -210,6 +220,14 @@ $(BUILD)/tests/test_commands: runtime/tests/test_commands.c runtime/src/rt_comma
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_commands.c runtime/src/rt_commands.c \
 	  lib/src/supervisor.c -lcmocka -lm -o $@
+
+$(BUILD)/tests/test_co_%: runtime/tests/test_co_%.c $(CO_SRC) $(CO_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(CO_CFLAGS) -Wno-conversion -O1 $(SANITIZE) $< $(CO_SRC) -lcmocka -o $@
+
+$(CO_TEST_SO): $(CO_SRC) $(CO_HDR) runtime/tests/co_test_sizes.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CO_CFLAGS) -shared $(CO_SRC) runtime/tests/co_test_sizes.c -o $@
 
 $(BUILD)/tests/slcan_loop: runtime/tests/slcan_loop.c $(CAN_SRC) $(GEN)/svsdp_dbc.c $(RUNTIME_HDR)
 	@mkdir -p $(dir $@)
