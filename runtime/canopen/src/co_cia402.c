@@ -167,7 +167,7 @@ int co_402_step(co_402_t *d, co_402_state_t wanted, uint16_t statusword, uint64_
     }
     d->controlword = cw;
     *controlword = cw;
-    if (now_us - d->step_start_us > d->step_timeout_us) {
+    if (now_us > d->step_start_us && now_us - d->step_start_us > d->step_timeout_us) {
         d->failed_transition = t;
         d->failed_from = s;
         return CO_402_STEP_TIMEOUT;
