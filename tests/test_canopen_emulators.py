@@ -316,3 +316,25 @@ def test_free_running_without_sync(networks):
         assert not math.isnan(enc.x_m)
     finally:
         enc.stop()
+
+
+def test_demo_rig_with_the_plant(capsys):
+    """python -m svsdp.canopen.demo: python-canopen as the master of the three
+    emulators around the simulated plant; the encoder's PDO shows the rod
+    extending at +40 rad/s and retracting at -40 rad/s."""
+    from svsdp.canopen import demo
+    assert demo.main(["--channel", f"svsdp-{uuid.uuid4().hex}"]) == 0
+    out = capsys.readouterr().out
+    assert "drive: OPERATION ENABLED" in out and out.rstrip().endswith("drive: SWITCH ON DISABLED")
+    rows = [line.split() for line in out.splitlines() if line[:1] == " " and line.split()[0][0].isdigit()]
+    fwd = [(float(r[3]), float(r[2])) for r in rows if float(r[1]) == 40.0]
+    back = [(float(r[3]), float(r[2])) for r in rows if float(r[1]) == -40.0]
+    assert len(fwd) >= 2 and len(back) >= 2
+    assert all(abs(w - 40.0) < 1.0 for _, w in fwd[1:]) and all(abs(w + 40.0) < 1.0 for _, w in back[1:])
+    assert fwd[-1][0] > fwd[0][0] + 5.0            # mm: extending (P1 into A)
+    assert back[-1][0] < back[0][0] - 5.0          # retracting
+
+
+def test_demo_serves_the_emulators_alone():
+    from svsdp.canopen import demo
+    assert demo.main(["--serve", "--duration", "0.3", "--no-plant", "--channel", f"svsdp-{uuid.uuid4().hex}"]) == 0
