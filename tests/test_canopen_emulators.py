@@ -338,3 +338,34 @@ def test_demo_rig_with_the_plant(capsys):
 def test_demo_serves_the_emulators_alone():
     from svsdp.canopen import demo
     assert demo.main(["--serve", "--duration", "0.3", "--no-plant", "--channel", f"svsdp-{uuid.uuid4().hex}"]) == 0
+
+
+def test_heartbeat_time_and_nmt_reset(networks):
+    """0x1017 written over SDO sets the heartbeat period; reset node sends the
+    boot-up again and restores the EDS defaults (heartbeat, preset)."""
+    master, emulated = networks
+    node = remote(master, POSITION_ID, "position-cia406.eds")
+    frames = []
+    master.subscribe(0x700 + POSITION_ID, lambda can_id, data, ts: frames.append((ts, bytes(data))))
+    enc = position.PositionSensor(emulated, POSITION_ID)
+    enc.start()
+    try:
+        assert node.nmt.wait_for_heartbeat(timeout=2.0) == "PRE-OPERATIONAL"
+        node.sdo[0x1017].raw = 40
+        node.sdo[0x6010].raw = 1000
+        time.sleep(0.1)
+        n0 = len(frames)
+        time.sleep(0.6)
+        beats = [ts for ts, data in frames[n0:]]
+        periods = [b - a for a, b in zip(beats, beats[1:])]
+        assert len(periods) >= 8 and 0.025 < sum(periods) / len(periods) < 0.06, periods
+        enc.set_position(0.01)
+        assert node.sdo[0x6004].raw == 10000 + 1000          # the preset added
+        n1 = len(frames)
+        node.nmt.state = "RESET"
+        assert wait_until(lambda: (None, b"\x00") in [(None, d) for _, d in frames[n1:]])
+        assert node.nmt.wait_for_heartbeat(timeout=2.0) == "PRE-OPERATIONAL"
+        assert node.sdo[0x1017].raw == 100 and node.sdo[0x6010].raw == 0
+        assert wait_until(lambda: node.sdo[0x6004].raw == 10000)
+    finally:
+        enc.stop()

@@ -132,7 +132,11 @@ class EmulatedNode:
         cmd, node_id = data[0], data[1]
         if node_id not in (0, self.id) or not self._running:
             return
-        if cmd in (0x81, 0x82):            # reset node / communication: boot again
+        if cmd in (0x81, 0x82):            # reset node / communication: defaults, boot again
+            with self._lock:
+                store = self.node.data_store
+                for index in [i for i in store if cmd == 0x81 or 0x1000 <= i < 0x2000]:
+                    del store[index]        # 0x81: every object; 0x82: the communication area
             self._boot()
         elif cmd == 0x01:
             with self._lock:
