@@ -369,3 +369,34 @@ def test_heartbeat_time_and_nmt_reset(networks):
         assert wait_until(lambda: node.sdo[0x6004].raw == 10000)
     finally:
         enc.stop()
+
+
+def test_controlword_over_sdo_when_rpdo1_is_disabled(networks):
+    """A master that disables RPDO1: BaseNode402 falls back to SDO for the
+    controlword; the state machine and the fault reset edge still work."""
+    master, emulated = networks
+    node = BaseNode402(DRIVE_ID, str(eds_path("drive-cia402.eds")))
+    master.add_node(node)
+    drv = drive_mod.Drive(emulated, DRIVE_ID)
+    drv.start()
+    try:
+        assert node.nmt.wait_for_heartbeat(timeout=2.0) == "PRE-OPERATIONAL"
+        node.tpdo.read()
+        node.rpdo.read()
+        node.rpdo[1].enabled = False
+        node.rpdo.save()
+        node.setup_402_state_machine(read_pdos=False)
+        assert 0x6040 not in node.rpdo_pointers
+        master.sync.start(SYNC_S)
+        node.nmt.state = "OPERATIONAL"
+        node.state = "OPERATION ENABLED"
+        node.sdo[0x60FF].raw = round(30.0 / drive_mod.VELOCITY_UNIT_RADPS)
+        assert wait_until(lambda: abs(drv.velocity_actual_radps - 30.0) < 0.5)
+        drv.inject_fault(0x7500)                                   # communication
+        assert node.emcy.wait(0x7500, timeout=2.0) is not None
+        assert wait_until(lambda: node.state == "FAULT")
+        node.sdo[0x6040].raw = 0x0000                              # two SDO writes between SYNCs:
+        node.sdo[0x6040].raw = 0x0080                              # the rising edge is seen
+        assert wait_until(lambda: node.state == "SWITCH ON DISABLED")
+    finally:
+        drv.stop()
