@@ -1,12 +1,13 @@
 """The emulated rig: the three CANopen emulators around the simulated plant
 (svsdp.sim.plant), stepped in wall-clock time by a thread of its own.
 
-Each period: the plant advances with the drive emulator's speed as its
-speed reference (the emulator already holds the drive's lag and limits;
-the plant's own closed speed loop adds its 1.3 ms on top), the I/O module's
-valve setpoints as the valve commands (load-hold valves open), and
-``load_force_N``; then the encoder gets the rod position, the I/O module the
-chamber pressures and the drive the pumps' torque as its load torque.
+Each period: the plant advances with the drive emulator's speed
+reference (its state machine, the mode's ramp, the quick stop; 0 with the
+power stage off), the I/O module's valve setpoints as the valve commands
+(load-hold valves open) and ``load_force_N``; then the encoder gets the rod
+position, the I/O module the chamber pressures, and the drive the plant's
+motor speed as its velocity actual (the plant's drive model: the closed
+speed loop, configs/plant.yaml drive.*) and the pumps' torque as its load.
 """
 from __future__ import annotations
 
@@ -35,11 +36,12 @@ class PlantCoupling:
         self.position.set_position(out["x_m"])
         self.io.set_pressures(out["pA_Pa"], out["pB_Pa"])
         self.drive.set_load_torque(out["pump_torque_Nm"])
+        self.drive.set_velocity_measurement(out["wm_radps"])
 
     def step(self) -> None:
         """One period of plant time."""
         valve_a, valve_b = self.io.valve_commands
-        self.plant.advance(self.drive.velocity_actual_radps, valve_a, valve_b, self.load_force_N, self.n_steps)
+        self.plant.advance(self.drive.speed_reference_radps, valve_a, valve_b, self.load_force_N, self.n_steps)
         self._publish()
 
     def _run(self) -> None:
@@ -67,5 +69,6 @@ class PlantCoupling:
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
+        self.drive.set_velocity_measurement(None)
         if self.error is not None:
             raise self.error

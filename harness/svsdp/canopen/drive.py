@@ -21,9 +21,11 @@ resolves (``DriveDynamics``): the closed speed loop's second-order lag
 (configs/plant.yaml drive.natural_frequency, drive.damping) as a first-order
 lag of the same low-frequency delay 2 zeta / omega_n (1.3 ms), behind the
 acceleration and speed limits (drive.acceleration_limit, drive.speed_limit).
-At these cycle times the acceleration limit is what shows. The full plant
-(svsdp.sim.plant) is not stepped here: a co-simulation feeds the drive's
-commanded speed to it and gives the load torque back (``set_load_torque``).
+At these cycle times the acceleration limit is what shows. Coupled to the
+simulated plant (svsdp.canopen.cosim), this model's output is the plant's
+speed reference (``speed_reference_radps``) and the velocity actual is the
+plant's own drive model's motor speed (``set_velocity_measurement``), the
+load torque the pumps' (``set_load_torque``).
 """
 from __future__ import annotations
 
@@ -117,7 +119,8 @@ class Drive(EmulatedNode):
         self.coast_time_constant_s = coast_time_constant_s
         self.state = NOT_READY
         self.state_history: list[str] = []
-        self.velocity_radps = 0.0
+        self.velocity_radps = 0.0          # the emulator's speed model: the power stage's speed
+        self.measured_velocity_radps = None  # a plant's motor speed, when one is coupled
         self.load_torque_Nm = 0.0
         self.torque_Nm = 0.0
         self._fault_code = 0
@@ -135,7 +138,23 @@ class Drive(EmulatedNode):
 
     @property
     def velocity_actual_radps(self) -> float:
-        return self.velocity_radps
+        """0x606C in rad/s: the coupled plant's motor speed, else the model's."""
+        w = self.measured_velocity_radps
+        return self.velocity_radps if w is None else w
+
+    @property
+    def speed_reference_radps(self) -> float:
+        """What the emulator's speed model makes of the commands this cycle
+        (the state, the mode's ramp, quick stop): the speed reference of a
+        coupled plant's drive model (0 with the power stage off)."""
+        return self.velocity_radps if self.state in (OPERATION_ENABLED, QUICK_STOP_ACTIVE,
+                                                     FAULT_REACTION_ACTIVE) else 0.0
+
+    def set_velocity_measurement(self, w_radps: float | None) -> None:
+        """The motor speed of a coupled plant (its drive model), reported as
+        0x606C instead of the emulator's own model; None to go back."""
+        with self._lock:
+            self.measured_velocity_radps = None if w_radps is None else float(w_radps)
 
     @property
     def enabled(self) -> bool:
@@ -179,9 +198,9 @@ class Drive(EmulatedNode):
         sw = STATUSWORD[self.state] | SW_REMOTE
         if self.state == OPERATION_ENABLED:
             target = self._reference_radps()
-            if abs(self.velocity_radps - target) < 2 * STANDSTILL_RADPS:
+            if abs(self.velocity_actual_radps - target) < 2 * STANDSTILL_RADPS:
                 sw |= SW_TARGET_REACHED
-            if self.get_raw(0x6061) == MODE_CSV or abs(self.velocity_radps) > STANDSTILL_RADPS:
+            if self.get_raw(0x6061) == MODE_CSV or abs(self.velocity_actual_radps) > STANDSTILL_RADPS:
                 sw |= SW_MODE_12
         self.put_raw(0x6041, 0, sw)
 
@@ -280,7 +299,7 @@ class Drive(EmulatedNode):
                 else self.get_raw(0x6085)
             self.velocity_radps = dyn.step(w0, 0.0, dt_s, accel_limit=ramp * RPM_RADPS)
             self._profile_ref = self.velocity_radps
-            if abs(self.velocity_radps) < STANDSTILL_RADPS:
+            if abs(self.velocity_radps) < STANDSTILL_RADPS and abs(self.velocity_actual_radps) < STANDSTILL_RADPS:
                 self.velocity_radps = 0.0
                 if self.state == FAULT_REACTION_ACTIVE:
                     self._set_state(FAULT)                                  # 14
@@ -297,5 +316,5 @@ class Drive(EmulatedNode):
         rated_Nm = self.get_raw(0x6076) * 1e-3
         permille = round(1000.0 * self.torque_Nm / rated_Nm) if rated_Nm > 0 else 0
         self.put_raw(0x6077, 0, max(-32768, min(32767, permille)))
-        self.put_raw(0x606C, 0, max(-2**31, min(2**31 - 1, round(self.velocity_radps / VELOCITY_UNIT_RADPS))))
+        self.put_raw(0x606C, 0, max(-2**31, min(2**31 - 1, round(self.velocity_actual_radps / VELOCITY_UNIT_RADPS))))
         self._write_statusword()
