@@ -104,6 +104,8 @@ def test_base_node402_drives_the_drive_through_its_state_machine(networks):
         node.op_mode = "CYCLIC SYNCHRONOUS VELOCITY"
         assert node.op_mode == "CYCLIC SYNCHRONOUS VELOCITY"
         assert node.tpdo_values[0x6061] == 9           # from the remapped TPDO2
+        with pytest.raises(TypeError):                  # 0x6502: pv and csv only
+            node.op_mode = "PROFILED POSITION"
 
         # a target while disabled moves nothing
         target = 100.0                                  # rad/s
