@@ -67,7 +67,7 @@ RUNTIME_BIN := $(BUILD)/bin/svsdp-runtime
 # the sim driver and the plant: loaded by the runtime only for --io sim
 IO_SIM_SO := $(BUILD)/lib/svsdp-io-sim.so
 RUNTIME_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
-	-Iruntime/src -Ilib/include -Ihosted/include -I$(GEN)
+	-Iruntime/src -Iruntime/canopen/include -Ilib/include -Ihosted/include -I$(GEN)
 
 .PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)

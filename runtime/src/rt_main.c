@@ -3,6 +3,11 @@
  *
  *   svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE]
  *                 [--duration S] [--summary FILE.json] [--autostart]
+ *   svsdp-runtime [--config FILE] --check-canopen CANOPEN.yaml
+ *
+ * --check-canopen loads and checks a CANopen bus configuration
+ * (configs/canopen.yaml) at the runtime configuration's cycle.period,
+ * prints its node set and bus load, and exits (0, or 2 on an error).
  *
  * The built-in program (runtime.yaml program) runs from the first cycle
  * only with --io sim (program_autostart: true) or with --autostart; on real
@@ -27,6 +32,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "rt_canopen_config.h"
 #include "rt_runtime.h"
 #include "svsdp/design.h"
 
@@ -40,6 +46,7 @@ static void on_signal(int sig) {
 static void usage(FILE *f) {
     fprintf(f, "usage: svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE] "
                "[--duration S] [--summary FILE.json] [--autostart]\n"
+               "       svsdp-runtime [--config FILE] --check-canopen CANOPEN.yaml\n"
                "  --autostart  run the built-in program from the first cycle on real I/O too\n"
                "               (with --io sim it does when program_autostart is true)\n");
 }
@@ -169,8 +176,37 @@ static void write_summary(const char *path, const rt_runtime_t *rt, const rt_sta
     fclose(f);
 }
 
+/* --check-canopen: load and check, print the node set and the bus load. */
+static int check_canopen(const char *path, const rt_config_t *cfg) {
+    static rt_canopen_config_t co;
+    char err[1024];
+    if (rt_canopen_config_load(path, cfg->period_s, &co, err, sizeof err) != 0) {
+        fprintf(stderr, "svsdp-runtime: %s\n", err);
+        return 2;
+    }
+    const rt_co_bus_load_t b = rt_canopen_bus_load(&co, cfg->period_s);
+    printf("%s: bus %d bit/s, SYNC every %d x %.10g s (%s)\n", co.source_path, co.bitrate_bps,
+           co.sync_period_cycles, cfg->period_s, cfg->source_path);
+    for (int i = 0; i < RT_CO_NODES; ++i) {
+        const rt_co_node_t *n = &co.node[i];
+        printf("node %d %s CiA %d heartbeat %.10g s (consumer %.10g s)", n->node_id, n->name, n->profile,
+               n->hb_producer_s, n->hb_consumer_s);
+        for (size_t p = 0; p < n->n_rpdo; ++p) {
+            printf(" rpdo 0x%03X %u bits", (unsigned)n->rpdo[p].cob_id, n->rpdo[p].bits);
+        }
+        for (size_t p = 0; p < n->n_tpdo; ++p) {
+            printf(" tpdo 0x%03X %u bits", (unsigned)n->tpdo[p].cob_id, n->tpdo[p].bits);
+        }
+        printf("\n");
+    }
+    printf("bus_load %.6f of max %.10g (pdo %.1f bit/s, sync %.1f bit/s, heartbeat %.1f bit/s, "
+           "%.0f bits per SYNC, worst-case stuffing)\n", b.load, co.bus_load_max, b.pdo_bps, b.sync_bps,
+           b.heartbeat_bps, b.bits_per_sync);
+    return 0;
+}
+
 int main(int argc, char **argv) {
-    const char *config_path = NULL, *io_spec = NULL, *summary_path = NULL;
+    const char *config_path = NULL, *io_spec = NULL, *summary_path = NULL, *canopen_path = NULL;
     double duration = NAN;
     int autostart_flag = 0;
     for (int i = 1; i < argc; ++i) {
@@ -180,6 +216,8 @@ int main(int argc, char **argv) {
             config_path = argv[++i];
         } else if (strcmp(a, "--io") == 0 && has_value) {
             io_spec = argv[++i];
+        } else if (strcmp(a, "--check-canopen") == 0 && has_value) {
+            canopen_path = argv[++i];
         } else if (strcmp(a, "--summary") == 0 && has_value) {
             summary_path = argv[++i];
         } else if (strcmp(a, "--duration") == 0 && has_value) {
@@ -206,6 +244,9 @@ int main(int argc, char **argv) {
     if (rt_config_load(config_path, &cfg, err, sizeof err) != 0) {
         fprintf(stderr, "svsdp-runtime: %s\n", err);
         return 2;
+    }
+    if (canopen_path != NULL) {
+        return check_canopen(canopen_path, &cfg);
     }
     if (!isnan(duration)) {
         cfg.duration_s = duration;
