@@ -320,9 +320,9 @@ static int load_pdos(const svsdp_cfg_reader_t *rd, rt_canopen_config_t *c, rt_co
                 }
             }
             if (k == NULL) {
-                return svsdp_cfg_fail(rd, ekey, "object 0x%04X:%u: expected one the driver knows in a %s %s of "
-                                      "CiA %d: %s", m->index, m->subindex, rx ? "RPDO" : "TPDO", node_names[role],
-                                      node_profiles[role], known_list(known, n_known).s);
+                return svsdp_cfg_fail(rd, ekey, "object 0x%04X:%u: expected one the driver knows in a %s of "
+                                      "nodes.%s (CiA %d): %s", m->index, m->subindex, rx ? "RPDO" : "TPDO",
+                                      node_names[role], node_profiles[role], known_list(known, n_known).s);
             }
             if (m->bits != k->bits) {
                 return svsdp_cfg_fail(rd, ekey, "object 0x%04X:%u (%s) with %u bits: expected %u bits",
