@@ -320,6 +320,39 @@ static void test_protocol_errors(void **st)
     assert_int_equal(co_sdo_client_init(&c, 128, T_US), CO_ERR_ARG);
 }
 
+/* Found by fuzz_canopen: a response fed before poll sent the request (a
+ * late answer to an earlier transfer) used to be taken as this transfer's
+ * answer; an expedited one finished it, and poll then still sent the stale
+ * upload request of a DONE transfer. It is ignored now. */
+static void test_response_before_request_sent(void **st)
+{
+    (void)st;
+    co_sdo_client_t c;
+    co_frame_t f;
+    uint8_t buf[4] = {0};
+    co_sdo_client_init(&c, NODE, T_US);
+    co_sdo_start_upload(&c, 0x1018, 1, buf, sizeof buf, 0);
+    co_frame_t r = resp();
+    const uint8_t exp[8] = {0x43, 0x18, 0x10, 0x01, 1, 2, 3, 4};
+    memcpy(r.data, exp, 8);
+    assert_int_equal(co_sdo_feed(&c, &r, 1), 0);  /* not yet asked */
+    assert_int_equal(co_sdo_poll(&c, 2, &f), CO_SDO_SEND);
+    assert_int_equal(f.data[0], 0x40);
+    assert_int_equal(co_sdo_poll(&c, 2, &f), CO_SDO_WAIT);
+    assert_int_equal(buf[0], 0);
+    assert_int_equal(co_sdo_feed(&c, &r, 3), 1);  /* now it answers the request */
+    assert_int_equal(co_sdo_poll(&c, 3, &f), CO_SDO_DONE);
+    assert_int_equal(c.size, 4);
+    assert_memory_equal(buf, &exp[4], 4);
+    /* a server abort is also an answer only once the request went out */
+    co_sdo_start_upload(&c, 0x1018, 1, buf, sizeof buf, 4);
+    const uint8_t ab[8] = {0x80, 0x18, 0x10, 0x01, 0x00, 0x00, 0x02, 0x06};
+    memcpy(r.data, ab, 8);
+    assert_int_equal(co_sdo_feed(&c, &r, 4), 0);
+    assert_int_equal(co_sdo_poll(&c, 5, &f), CO_SDO_SEND);
+    assert_int_equal(co_sdo_poll(&c, 5, &f), CO_SDO_WAIT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -327,6 +360,7 @@ int main(void)
         cmocka_unit_test(test_frames_on_the_wire), cmocka_unit_test(test_server_abort),
         cmocka_unit_test(test_wrong_toggle_upload), cmocka_unit_test(test_wrong_toggle_download),
         cmocka_unit_test(test_timeout),            cmocka_unit_test(test_protocol_errors),
+        cmocka_unit_test(test_response_before_request_sent),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -137,7 +137,10 @@ int co_sdo_feed(co_sdo_client_t *c, const co_frame_t *f, uint64_t now_us)
 {
     if (c == NULL || f == NULL)
         return CO_ERR_ARG;
-    if (f->id != 0x580u + c->node_id || !busy(c))
+    /* a response before our request went out answers nothing of ours (a
+     * late one to an earlier transfer): ignored, else a finished transfer
+     * would still send its stale request */
+    if (f->id != 0x580u + c->node_id || !busy(c) || c->tx_pending)
         return 0;
     if (f->len != 8u)
         return CO_ERR_FRAME;

@@ -169,7 +169,8 @@ int co_sdo_start_upload(co_sdo_client_t *c, uint16_t index, uint8_t subindex, ui
 
 /* Offer a received frame. O(1) (an upload segment: copies up to 7 bytes).
  * Returns 1 when it was this server's response (COB-ID 0x580 + node) and
- * was used, 0 when it is not for this client or no transfer waits for it,
+ * was used, 0 when it is not for this client or no transfer waits for it
+ * (none runs, or its next request is still to be sent by poll),
  * CO_ERR_FRAME for a response of len != 8 (ignored), CO_ERR_ARG on NULL.
  * A server abort ends the transfer (CO_SDO_ERROR, abort_by_server = 1); a
  * protocol error (wrong toggle, unknown command, wrong index, too large)
