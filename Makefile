@@ -258,11 +258,12 @@ runtime-test: $(RUNTIME_TEST_BINS)
 
 # libFuzzer targets (clang): the SLCAN parser, stream assembly and CAN
 # frame decoding; the command and setpoint checks; the configuration loader;
-# the --set override parser.
+# the --set override parser; the CANopen master core's frame parsers
+# (SDO client, heartbeat, EMCY, PDO unpack, CiA 402).
 # `make fuzz` runs each FUZZ_SECONDS, `make test` FUZZ_SMOKE_SECONDS; the
 # corpora grow in build/fuzz/corpus/ from runtime/fuzz/seeds/ (and the
 # project's configs for the loader); crashes land in build/fuzz/crashes/.
-FUZZ_TARGETS := slcan commands config overrides
+FUZZ_TARGETS := slcan commands config overrides canopen
 FUZZ_SECONDS ?= 60
 FUZZ_SMOKE_SECONDS ?= 3
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
@@ -288,11 +289,15 @@ $(BUILD)/fuzz/fuzz_overrides: runtime/fuzz/fuzz_overrides.c $(HOSTED_SRC) $(LIB_
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lcyaml -lm -o $@
 
+$(BUILD)/fuzz/fuzz_canopen: runtime/fuzz/fuzz_canopen.c $(CO_SRC) $(CO_HDR) | deps-apt
+	@mkdir -p $(dir $@)
+	clang $(FUZZ_FLAGS) -Iruntime/canopen/include $(filter %.c,$^) -o $@
+
 # the corpora: the seeds, and the configs with their selector byte (fuzz_config.c)
 FUZZ_CONFIG_SEEDS := runtime plant controller scenarios/fig9-tracking
 $(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) $(foreach f,$(FUZZ_CONFIG_SEEDS),configs/$(f).yaml)
 	@for t in $(FUZZ_TARGETS); do mkdir -p $(BUILD)/fuzz/corpus/$$t; done
-	@for t in slcan commands overrides; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
+	@for t in slcan commands overrides canopen; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
 	@i=0; for f in $(FUZZ_CONFIG_SEEDS); do \
 	  { printf "\\$$(printf '%03o' $$i)"; cat configs/$$f.yaml; } > $(BUILD)/fuzz/corpus/config/seed-$$(basename $$f).yaml; \
 	  i=$$((i + 1)); done
