@@ -189,7 +189,13 @@ $(BUILD)/obj/runtime/%.o: runtime/src/%.c $(RUNTIME_HDR) $(LIB_HDR) $(HOSTED_HDR
 	$(CC) $(RUNTIME_CFLAGS) -c $< -o $@
 
 # C only: the plant is not linked (nm on the binary shows no svsdp_plant_*)
-$(RUNTIME_BIN): $(RUNTIME_OBJ) $(GEN_OBJ) $(HOSTED_LIB) $(BUILD)/lib/libsvsdp_double.a
+# the CANopen master core (--io canopen:...)
+RUNTIME_CO_OBJ := $(patsubst runtime/canopen/src/%.c,$(BUILD)/obj/runtime-co/%.o,$(CO_SRC))
+$(BUILD)/obj/runtime-co/%.o: runtime/canopen/src/%.c $(CO_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(CO_CFLAGS) -c $< -o $@
+
+$(RUNTIME_BIN): $(RUNTIME_OBJ) $(RUNTIME_CO_OBJ) $(GEN_OBJ) $(HOSTED_LIB) $(BUILD)/lib/libsvsdp_double.a
 	@mkdir -p $(dir $@)
 	$(CC) $^ -lddsc -lcyaml -lpthread -ldl -lm -o $@
 

@@ -52,6 +52,7 @@ typedef struct {
     double enable_wait_s;                /* an ENABLE waits this long for fresh inputs, then is refused */
     int can_bitrate_bps;                 /* SLCAN bitrate */
     char dbc_path[RT_PATH_MAX];          /* resolved against the config's folder */
+    char canopen_path[RT_PATH_MAX];      /* --canopen FILE for --io canopen:... ("": configs/canopen.yaml) */
 
     /* simulation (the sim driver) */
     svsdp_plant_params_t plant;          /* from the plant YAML */

@@ -45,6 +45,7 @@ typedef struct {
     double valve_b_cmd;      /* [0, 1] */
     double hold_valve_a_cmd; /* PVLH load-hold valves, [0, 1] (1 open) */
     double hold_valve_b_cmd;
+    int reset_fault;         /* this cycle's request is RESET_FAULT (CANopen: the drive's fault reset) */
     int state;               /* svsdp_state_t, for the heartbeat frame */
     unsigned faults;         /* latched SVSDP_FAULT_* */
     uint32_t cycle;          /* cycle counter, for the heartbeat frame */
@@ -74,10 +75,16 @@ typedef struct {
     /* Counters so far. */
     void (*counters)(void *ctx, rt_io_counters_t *out);
     void (*close)(void *ctx);
+    /* Optional (NULL): the driver's own state in one line (any thread;
+     * the CANopen start-up phase and the nodes it misses). */
+    void (*status)(void *ctx, char *buf, size_t n);
 } rt_io_driver_t;
 
 extern const rt_io_driver_t rt_io_slcan;
 extern const rt_io_driver_t rt_io_socketcan;
+/* CANopen (rt_io_canopen.c): --io canopen:slcan:DEV | canopen:socketcan:IF,
+ * the node set of rt_config_t.canopen_path (--canopen FILE). */
+extern const rt_io_driver_t rt_io_canopen;
 
 /* The sim driver (the plant simulator in-process) is in the shared object
  * RT_IO_SIM_LIBRARY, found in ../lib beside the runtime's binary or at

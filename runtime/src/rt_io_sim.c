@@ -86,4 +86,4 @@ static void sim_counters(void *ctx, rt_io_counters_t *out) { *out = ((const sim_
 
 static void sim_close(void *ctx) { free(ctx); }
 
-const rt_io_driver_t rt_io_sim = {"sim", sim_open, sim_read, sim_write, sim_counters, sim_close};
+const rt_io_driver_t rt_io_sim = {"sim", sim_open, sim_read, sim_write, sim_counters, sim_close, NULL};

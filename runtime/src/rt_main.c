@@ -1,7 +1,8 @@
 /*
  * svsdp-runtime: the PLC-style cyclic runtime of the SvSDP drive.
  *
- *   svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE]
+ *   svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE|
+ *                 canopen:slcan:DEVICE|canopen:socketcan:IFACE] [--canopen CANOPEN.yaml]
  *                 [--duration S] [--summary FILE.json] [--autostart]
  *   svsdp-runtime [--config FILE] --check-canopen CANOPEN.yaml
  *
@@ -44,17 +45,19 @@ static void on_signal(int sig) {
 }
 
 static void usage(FILE *f) {
-    fprintf(f, "usage: svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE] "
-               "[--duration S] [--summary FILE.json] [--autostart]\n"
+    fprintf(f, "usage: svsdp-runtime [--config FILE] [--io sim|slcan:DEVICE|socketcan:IFACE|"
+               "canopen:slcan:DEVICE|canopen:socketcan:IFACE]\n"
+               "                     [--canopen CANOPEN.yaml] [--duration S] [--summary FILE.json] [--autostart]\n"
                "       svsdp-runtime [--config FILE] --check-canopen CANOPEN.yaml\n"
                "  --autostart  run the built-in program from the first cycle on real I/O too\n"
-               "               (with --io sim it does when program_autostart is true)\n");
+               "               (with --io sim it does when program_autostart is true)\n"
+               "  --canopen    the node set of --io canopen:... (default configs/canopen.yaml)\n");
 }
 
 /* The driver of --io SPEC (NULL with a message in err); *is_sim for sim. */
 static const rt_io_driver_t *driver_for(const char *spec, const char **device, int *is_sim, char *err,
                                         size_t err_size) {
-    static const rt_io_driver_t *const drivers[] = {&rt_io_slcan, &rt_io_socketcan};
+    static const rt_io_driver_t *const drivers[] = {&rt_io_slcan, &rt_io_socketcan, &rt_io_canopen};
     *is_sim = strcmp(spec, "sim") == 0 || strncmp(spec, "sim:", 4) == 0;
     if (*is_sim) {
         *device = spec[3] == ':' ? spec + 4 : "";
@@ -67,7 +70,8 @@ static const rt_io_driver_t *driver_for(const char *spec, const char **device, i
             return drivers[i];
         }
     }
-    snprintf(err, err_size, "--io: value '%.200s': expected sim, slcan:DEVICE or socketcan:IFACE", spec);
+    snprintf(err, err_size, "--io: value '%.200s': expected sim, slcan:DEVICE, socketcan:IFACE, "
+             "canopen:slcan:DEVICE or canopen:socketcan:IFACE", spec);
     return NULL;
 }
 
@@ -123,7 +127,7 @@ static void write_design(FILE *f, const svsdp_design_report_t *d) {
 }
 
 static void write_summary(const char *path, const rt_runtime_t *rt, const rt_status_t *st,
-                          const svsdp_design_report_t *design) {
+                          const svsdp_design_report_t *design, const char *io_status) {
     FILE *f = fopen(path, "w");
     if (f == NULL) {
         fprintf(stderr, "svsdp-runtime: cannot write summary %s: %s\n", path, strerror(errno));
@@ -139,6 +143,7 @@ static void write_summary(const char *path, const rt_runtime_t *rt, const rt_sta
             st->latency_p999_s, st->latency_max_s, st->exec_max_s);
     fprintf(f, "  \"exec_p999_s\": %.9g,\n", rt_histogram_quantile_s(&rt->exec, 0.999));
     fprintf(f, "  \"rt_active\": %s,\n  \"io\": \"%s\",\n", rt->rt_active ? "true" : "false", rt->driver->name);
+    fprintf(f, "  \"io_status\": \"%s\",\n", io_status);
     write_design(f, design);
     fprintf(f, "  \"max_abs_tracking_error_m\": %.9g,\n  \"min_pA_Pa\": %.9g,\n  \"min_pB_Pa\": %.9g,\n",
             rt->max_abs_error_m, rt->min_pA_Pa, rt->min_pB_Pa);
@@ -207,6 +212,7 @@ static int check_canopen(const char *path, const rt_config_t *cfg) {
 
 int main(int argc, char **argv) {
     const char *config_path = NULL, *io_spec = NULL, *summary_path = NULL, *canopen_path = NULL;
+    const char *canopen_file = NULL;
     double duration = NAN;
     int autostart_flag = 0;
     for (int i = 1; i < argc; ++i) {
@@ -218,6 +224,8 @@ int main(int argc, char **argv) {
             io_spec = argv[++i];
         } else if (strcmp(a, "--check-canopen") == 0 && has_value) {
             canopen_path = argv[++i];
+        } else if (strcmp(a, "--canopen") == 0 && has_value) {
+            canopen_file = argv[++i];
         } else if (strcmp(a, "--summary") == 0 && has_value) {
             summary_path = argv[++i];
         } else if (strcmp(a, "--duration") == 0 && has_value) {
@@ -250,6 +258,13 @@ int main(int argc, char **argv) {
     }
     if (!isnan(duration)) {
         cfg.duration_s = duration;
+    }
+    if (canopen_file != NULL) {
+        if (strlen(canopen_file) >= sizeof cfg.canopen_path) {
+            fprintf(stderr, "svsdp-runtime: --canopen: path too long\n");
+            return 2;
+        }
+        snprintf(cfg.canopen_path, sizeof cfg.canopen_path, "%s", canopen_file);
     }
     const char *spec = io_spec ? io_spec : cfg.io;
     const char *device = "";
@@ -344,8 +359,16 @@ int main(int argc, char **argv) {
     double next_progress = cfg.progress_period_s;
     rt_snapshot_t snap;
     rt_status_t st;
+    static char io_status[512], io_status_shown[512];
     while (!atomic_load(&rt.finished)) {
         nanosleep(&tick, NULL);
+        if (driver->status != NULL) { /* the driver's own state, when it changes */
+            driver->status(rt.io, io_status, sizeof io_status);
+            if (strcmp(io_status, io_status_shown) != 0) {
+                fprintf(stderr, "svsdp-runtime: %s\n", io_status);
+                memcpy(io_status_shown, io_status, sizeof io_status);
+            }
+        }
         rt_snapshot_read(&rt, &snap);
         if (rt.dds != NULL) {
             rt_status_fill(&rt, &snap, 1, &st);
@@ -365,6 +388,10 @@ int main(int argc, char **argv) {
     if (rt.dds != NULL) {
         rt_dds_stop(rt.dds, &st, 2.0);
     }
+    if (driver->status != NULL) {
+        driver->status(rt.io, io_status, sizeof io_status);
+        fprintf(stderr, "svsdp-runtime: %s\n", io_status);
+    }
     driver->close(rt.io);
 
     printf("summary: %llu cycles, %llu overruns, max tracking error %.3f mm, min pA %.2f bar, min pB %.2f bar,\n"
@@ -374,7 +401,7 @@ int main(int argc, char **argv) {
            st.exec_max_s * 1e6, svsdp_state_name(rt.out.state), st.fault_reasons[0] ? ", faults " : "",
            st.fault_reasons);
     if (summary_path != NULL) {
-        write_summary(summary_path, &rt, &st, &report);
+        write_summary(summary_path, &rt, &st, &report, io_status);
         printf("  summary: %s\n", summary_path);
     }
     return rt.out.state == SVSDP_STATE_FAULT ? 3 : 0;

@@ -412,6 +412,7 @@ void rt_run(rt_runtime_t *rt) {
         o.valve_b_cmd = rt->out.valve_b_cmd;
         o.hold_valve_a_cmd = rt->out.hold_valve_a_cmd;
         o.hold_valve_b_cmd = rt->out.hold_valve_b_cmd;
+        o.reset_fault = req.request == SVSDP_REQUEST_RESET_FAULT;
         o.state = rt->out.state;
         o.faults = rt->out.faults;
         o.cycle = (uint32_t)rt->cycles;
