@@ -7,6 +7,8 @@ io_status), and never send a PDO: no RPDO of the drive at all (so no
 controlword 0x0F, no target velocity), only the SLCAN set-up lines and NMT
 commands. The frames are parsed from the pty by hand (SLCAN 't' lines)."""
 import os
+import pathlib
+import types
 import pty
 import select
 import time
@@ -71,3 +73,118 @@ def test_silent_bus_reports_missing_nodes_and_never_enables(tmp_path, silent_pty
         assert node in status and node in stderr
     assert summary["final_state"] == "DISABLED"
     assert summary["faults"] == 0 or "DRIVE" not in summary["fault_reasons"]
+
+
+# ------------------------------------------------------------------------------------------------
+# End to end: the python-canopen emulators (harness/svsdp/canopen) and the plant (cosim.py) on the
+# far end of an SLCAN pty pair (svsdp.canopen.ptybus: python-can's slcan interface on one pty, the
+# runtime on the other). The runtime at 5 ms (Python's emulators cannot follow a 1 kHz SYNC; 5 ms
+# runs, 10 ms makes the loop with the emulators' delay unstable in pressurization), a SYNC every
+# cycle. The supervisor is relaxed for the emulated bus's delay (the speed feedback is one SYNC + the
+# emulators' Python latency + the plant thread's 5 ms behind): speed_deviation 60 rad/s for 0.3 s,
+# crosscheck window 5 mm; the design's crossover ratios lowered (motion 0.1, level 0.03).
+
+PERIOD_S = 0.005
+EMULATOR_OVERRIDES = {"controller": {"supervisor.speed_deviation": 60.0, "supervisor.speed_deviation_time": 0.3,
+                                     "supervisor.crosscheck_displacement": 5.0e-3,
+                                     "design.motion_crossover_ratio": 0.1, "design.level_crossover_ratio": 0.03}}
+CANOPEN_YAML = pathlib.Path(__file__).parent / "data" / "canopen-emulators.yaml"
+X0_M, TARGET_M = 0.30, 0.35
+
+
+@pytest.fixture
+def rig(tmp_path):
+    canopen = pytest.importorskip("canopen")
+    from svsdp.canopen.demo import build_rig
+    from svsdp.canopen.ptybus import PtyPair
+
+    pair = PtyPair()
+    net = canopen.Network()
+    net.connect(interface="slcan", channel=pair.peer_pty, bitrate=1000000)
+    drive, pos, io, coupling = build_rig(net, 1, 2, 3, with_plant=True, x0_m=X0_M)
+    for node in (drive, pos, io):
+        node.start()
+    coupling.start()
+    rt = start_runtime(tmp_path / "rt", f"canopen:slcan:{pair.runtime_pty}", args=["--canopen", CANOPEN_YAML],
+                       edits={"cycle.period": PERIOD_S, "io.input_timeout_periods": 5,
+                              "realtime.sched_priority": 0},
+                       overrides=EMULATOR_OVERRIDES, timeout_s=30.0)
+    yield types.SimpleNamespace(rt=rt, pair=pair, drive=drive, pos=pos, io=io, coupling=coupling)
+    rt.close()
+    coupling.stop()
+    for node in (drive, pos, io):
+        if node._running:
+            node.stop()
+    net.disconnect()
+    pair.close()
+
+
+def controlwords(frames):
+    """(time, controlword, target velocity) of the drive's RPDO."""
+    return [(t, int.from_bytes(d[0:2], "little"), int.from_bytes(d[2:6], "little", signed=True))
+            for t, i, d in frames if i == DRIVE_RPDO]
+
+
+def test_emulated_rig_boots_enables_moves_and_disables_in_order(rig):
+    from svsdp.canopen.ptybus import slcan_frames
+
+    rt = rig.rt
+    rt.client.wait_for(lambda s: "DRIVE" not in s.stale_inputs and s.stale_inputs == "", 20.0)
+    rt.client.send_command("ENABLE")
+    status = rt.client.wait_for(lambda s: s.state_name in ("READY", "FAULT"), 30.0)
+    assert status.state_name == "READY", status.fault_reasons
+    rt.client.send_command("MOVE_TO", TARGET_M)
+    rt.client.wait_for(lambda s: s.state_name == "TRACKING", 5.0)
+    status = rt.client.wait_for(lambda s: s.state_name in ("READY", "FAULT"), 20.0)
+    assert status.state_name == "READY", status.fault_reasons
+    x_end_m = rig.pos.get_raw(0x6004) * 1e-6
+    assert rt.stop() == 0
+    summary = rt.summary()
+    assert summary["final_state"] == "DISABLED" and summary["fault_reasons"] == []
+    assert abs(x_end_m - TARGET_M) < 2e-3                               # arrived within 2 mm
+    assert summary["max_abs_tracking_error_m"] < 8e-3                   # below following_error_max (10 mm)
+
+    sent, received = slcan_frames(rig.pair.log, "rt"), slcan_frames(rig.pair.log, "peer")
+    start = next(t for t, i, d in sent if i == 0 and d == bytes([0x01, 0x00]))       # NMT start, all nodes
+    reset = next(t for t, i, d in sent if i == 0 and d == bytes([0x82, 0x00]))
+    assert reset < start
+    for node_id in (1, 2, 3):                                                        # every boot-up seen first
+        assert any(i == 0x700 + node_id and d == b"\x00" and reset < t < start for t, i, d in received)
+    cws = controlwords(sent)
+    first_enable = next(t for t, cw, v in cws if cw & 0x0F == 0x0F)
+    for node_id in (1, 2, 3):                                                        # operational before it
+        assert any(i == 0x700 + node_id and d == b"\x05" and start < t < first_enable for t, i, d in received)
+    for tpdo in (0x181, 0x182, 0x183):                                               # every input arrived
+        assert any(i == tpdo and start < t < first_enable for t, i, d in received)
+    assert all(v == 0 for t, cw, v in cws if t < first_enable)                       # no speed before it
+    order = [cw for t, cw, v in cws if t < first_enable]
+    assert 0x06 in order and 0x07 in order and order.index(0x06) < order.index(0x07)  # 2 shutdown, 3 switch on
+    last_enable = max(t for t, cw, v in cws if cw == 0x0F)
+    after = [(cw, v) for t, cw, v in cws if t > last_enable]
+    assert after and after[0] == (0x07, 0)                                           # 5 disable operation ...
+    assert any(cw == 0x06 for cw, v in after) and all(v == 0 for cw, v in after)     # ... then 8 shutdown
+    assert rig.drive.state == "READY TO SWITCH ON"
+
+
+def test_encoder_heartbeat_loss_faults_naming_it_with_safe_outputs(rig):
+    from svsdp.canopen.ptybus import slcan_frames
+
+    rt = rig.rt
+    rt.client.wait_for(lambda s: s.stale_inputs == "", 20.0)
+    rt.client.send_command("ENABLE")
+    status = rt.client.wait_for(lambda s: s.state_name in ("READY", "FAULT"), 30.0)
+    assert status.state_name == "READY", status.fault_reasons
+    t_loss = time.monotonic()
+    rig.pos.stop()                                     # the encoder falls silent: no heartbeat, no TPDO
+    status = rt.client.wait_for(lambda s: s.state_name == "FAULT", 5.0)
+    assert "STALE_INPUT" in status.fault_reasons.split(","), status.fault_reasons
+    time.sleep(0.6)                                    # past the consumer time (0.35 s)
+    rt.stop()
+    summary = rt.summary()
+    assert "heartbeat lost or not operational: position (node 2)" in summary["io_status"]
+    assert "position (node 2)" in rt.stderr
+    sent = slcan_frames(rig.pair.log, "rt")
+    late = [(cw, v) for t, cw, v in controlwords(sent) if t > t_loss + 0.5]
+    assert late and all(cw & 0x0F != 0x0F and v == 0 for cw, v in late)             # disabled, no speed
+    valves = [d for t, i, d in sent if i == IO_RPDO and t > t_loss + 0.5]
+    assert valves and all(d == bytes(4) for d in valves)                            # safe valve commands 0

@@ -17,7 +17,8 @@
  *           the drive also 0x6060 = mode_of_operation, read back 0x6061, and
  *           when 0x6060 is refused or 0x6061 differs, the same with
  *           mode_fallback. An abort or a timeout is a fault naming the
- *           node, the object and the abort code. PDO maps are not written:
+ *           node, the object and the abort code (a timeout, RT_CO_SDO_TIMEOUT_US
+ *           per response, is first tried again RT_CO_SDO_RETRIES times). PDO maps are not written:
  *           the nodes' default maps (and transmission type 1) must match
  *           configs/canopen.yaml;
  *   START   NMT start to all nodes;
@@ -72,7 +73,8 @@
 #include "rt_spsc.h"
 
 #define RT_CO_BOOT_TIMEOUT_S 2.0    /* every boot-up within this after the reset communication */
-#define RT_CO_SDO_TIMEOUT_US 100000 /* per SDO response */
+#define RT_CO_SDO_TIMEOUT_US 200000 /* per SDO response */
+#define RT_CO_SDO_RETRIES 2         /* a transfer that timed out is tried again this many times */
 #define RT_CO_RESET_WINDOW_S 1.0    /* a RESET_FAULT lets the stepper try the fault reset this long */
 #define RX_QUEUE 1024
 #define RX_BUDGET 256               /* SocketCAN frames per cycle at most */
@@ -101,7 +103,7 @@ typedef struct {
     co_sdo_client_t sdo;
     co_hb_t hb;
     sdo_step_t steps[SDO_STEPS_MAX];
-    int n_steps, step, started, done;
+    int n_steps, step, started, done, retries;
     uint8_t rx[8];
     uint32_t device_type;
     uint32_t bootups_at_reset;
@@ -450,6 +452,12 @@ static void advance_sdo(co_ctx_t *x, int64_t now_ns, co_frame_t *tx, size_t *ntx
         co_sdo_result_t res;
         while ((res = co_sdo_poll(&n->sdo, now_us, &f)) == CO_SDO_SEND && *ntx < TX_MAX)
             tx[(*ntx)++] = f;
+        if (res == CO_SDO_ERROR && !n->sdo.abort_by_server && n->sdo.abort_code == CO_SDO_ABORT_TIMEOUT &&
+            n->retries < RT_CO_SDO_RETRIES) {
+            n->retries++; /* no answer (a node still busy with its reset?): again */
+            n->started = 0;
+            continue;
+        }
         if (res == CO_SDO_ERROR) {
             if (r == RT_CO_DRIVE && s->index == 0x6060 && x->mode != (int)x->co.mode_fallback) {
                 x->mode = (int)x->co.mode_fallback; /* refused: the fallback mode */
@@ -477,6 +485,7 @@ static void advance_sdo(co_ctx_t *x, int64_t now_ns, co_frame_t *tx, size_t *ntx
             return;
         }
         n->started = 0;
+        n->retries = 0;
         if (++n->step >= n->n_steps)
             n->done = 1;
     }
