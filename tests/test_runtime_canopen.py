@@ -82,7 +82,8 @@ def test_silent_bus_reports_missing_nodes_and_never_enables(tmp_path, silent_pty
 # runs, 10 ms makes the loop with the emulators' delay unstable in pressurization), a SYNC every
 # cycle. The supervisor is relaxed for the emulated bus's delay (the speed feedback is one SYNC + the
 # emulators' Python latency + the plant thread's 5 ms behind): speed_deviation 60 rad/s for 0.3 s,
-# crosscheck window 5 mm, following error 20 mm; the design's crossover ratios lowered (motion 0.1,
+# crosscheck window 5 mm, following error 20 mm, io.input_timeout_periods 20 (100 ms: a Python
+# emulator's TPDO may come tens of ms late); the design's crossover ratios lowered (motion 0.1,
 # level 0.03); a slower move (v_max 0.05 m/s, a_max 0.25 m/s^2). The plant runs in the emulators'
 # wall-clock thread on a shared 2-CPU machine: its jitter is what the relaxed limits absorb.
 
@@ -110,7 +111,7 @@ def rig(tmp_path):
         node.start()
     coupling.start()
     rt = start_runtime(tmp_path / "rt", f"canopen:slcan:{pair.runtime_pty}", args=["--canopen", CANOPEN_YAML],
-                       edits={"cycle.period": PERIOD_S, "io.input_timeout_periods": 5,
+                       edits={"cycle.period": PERIOD_S, "io.input_timeout_periods": 20,
                               "realtime.sched_priority": 0},
                        overrides=EMULATOR_OVERRIDES, timeout_s=30.0)
     yield types.SimpleNamespace(rt=rt, pair=pair, drive=drive, pos=pos, io=io, coupling=coupling)
@@ -196,3 +197,37 @@ def test_encoder_heartbeat_loss_faults_naming_it_with_safe_outputs(rig):
     assert late and all(cw & 0x0F != 0x0F and v == 0 for cw, v in late)             # disabled, no speed
     valves = [d for t, i, d in sent if i == IO_RPDO and t > t_loss + 0.5]
     assert valves and all(d == bytes(4) for d in valves)                            # safe valve commands 0
+
+
+def test_drive_emcy_faults_and_is_reset_only_on_reset_fault(rig):
+    from svsdp.canopen.ptybus import slcan_frames
+
+    rt = rig.rt
+    rt.client.wait_for(lambda s: s.stale_inputs == "", 20.0)
+    rt.client.send_command("ENABLE")
+    status = rt.client.wait_for(lambda s: s.state_name in ("READY", "FAULT"), 30.0)
+    assert status.state_name == "READY", status.fault_reasons
+    t_fault = time.monotonic()
+    rig.drive.inject_fault(0x2310)                      # EMCY 0x2310, fault reaction active, fault
+    status = rt.client.wait_for(lambda s: s.state_name == "FAULT", 5.0)
+    assert "DRIVE_FAULT" in status.fault_reasons.split(","), status.fault_reasons
+    time.sleep(1.0)
+    assert rig.drive.state == "FAULT"                   # no fault reset without the operator's RESET_FAULT
+    sent = slcan_frames(rig.pair.log, "rt")
+    late = [(cw, v) for t, cw, v in controlwords(sent) if t > t_fault + 0.3]
+    assert late and all(cw == 0 and v == 0 for cw, v in late)
+    t_reset = time.monotonic()
+    rt.client.send_command("RESET_FAULT")
+    deadline = time.monotonic() + 5.0
+    while rig.drive.state == "FAULT" and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert rig.drive.state != "FAULT"                   # 15 fault reset: the rising edge of bit 7
+    sent = slcan_frames(rig.pair.log, "rt")
+    cws = [cw for t, cw, v in controlwords(sent) if t > t_reset]
+    assert 0x80 in cws and cws.index(0x80) > 0 and cws[cws.index(0x80) - 1] & 0x80 == 0
+    time.sleep(0.3)
+    rt.client.send_command("RESET_FAULT")               # the controller's own latch, now the drive is clear
+    rt.client.wait_for(lambda s: s.state_name == "DISABLED", 5.0)
+    rt.stop()
+    summary = rt.summary()
+    assert "emcy 1 (last node 1 code 0x2310)" in summary["io_status"], summary["io_status"]
