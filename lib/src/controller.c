@@ -79,6 +79,11 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     return SVSDP_OK;
 }
 
+/* The speed of the pressurizing strokes: 4 amplitude / period, within the
+ * trajectory's limit. */
+static svsdp_real dither_speed_mps(const svsdp_controller_params_t *p, const svsdp_controller_state_t *s) {
+    return svsdp_fmin(p->trajectory.v_max_mps, SVSDP_R(4.0) * s->dither_amplitude_m / p->pressurize_period_s);
+}
 
 /* PRESSURIZING moves the piston back and forth about where ENABLE found it:
  * every stroke pumps oil in (Delta w > 0 in both directions) at a rate that
@@ -113,7 +118,7 @@ static void plan_dither_stroke(const svsdp_controller_params_t *p, svsdp_control
     svsdp_trajectory_params_t limits = p->trajectory;
     limits.x_min_m = svsdp_fmin(limits.x_min_m, s->dither_center_m);
     limits.x_max_m = svsdp_fmax(limits.x_max_m, s->dither_center_m);
-    limits.v_max_mps = svsdp_fmin(limits.v_max_mps, SVSDP_R(4.0) * s->dither_amplitude_m / p->pressurize_period_s);
+    limits.v_max_mps = dither_speed_mps(p, s);
     target = svsdp_fmin(svsdp_fmax(target, limits.x_min_m), limits.x_max_m);
     if (limits.v_max_mps > SVSDP_R(0.0)) {
         (void)svsdp_trajectory_start(&limits, &s->trajectory, target);
@@ -376,8 +381,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
              * the next) */
             svsdp_real spread = SVSDP_R(0.0);
             if (s->supervisor.state == SVSDP_STATE_PRESSURIZING) {
-                const svsdp_real v = svsdp_fmin(p->trajectory.v_max_mps,
-                                                SVSDP_R(4.0) * s->dither_amplitude_m / p->pressurize_period_s);
+                const svsdp_real v = dither_speed_mps(p, s);
                 const svsdp_motion_params_t *mo = &p->motion;
                 spread = SVSDP_R(2.0) *
                          (mo->coulomb_friction_N + mo->viscous_friction_Nspm * v + mo->moving_mass_kg * p->trajectory.a_max_mps2) /

@@ -91,10 +91,11 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
      * feed-forward knows the friction: a load that changes during a move is
      * followed (frozen, 0 -> 20 kN during a fig. 9 move gave 10 mm of
      * following error), and PRESSURIZING's strokes learn the load before
-     * READY. Held at standstill, where stiction can hold anything within
-     * +-F_S/Ap and the pressure tells the load only beyond it: learnt there,
-     * a 3.7 kN load was taken with the stiction on top, and the breakaway
-     * after it missed by 1.4 mm. The first valid cycle sets it from the
+     * READY. At standstill stiction can hold anything within +-F_C/Ap of
+     * the load, so the pressure tells the load only beyond that band: the
+     * estimate is moved only as far as it must to lie within the band about
+     * the pressure (learnt in full there, a 3.7 kN load was taken with the
+     * stiction on top, and the breakaway after it missed by 1.4 mm). The first valid cycle sets it from the
      * measurement (enable under load without a bump): a pressure within
      * F_C/Ap is not taken for a load, one beyond twice that is the load in
      * full, with a linear blend between. */

@@ -10,8 +10,9 @@
  *            friction can hold (none within F_C/Ap, all beyond 2 F_C/Ap,
  *            blended between) at the first measurement; then low-passed
  *            with time constant tau_load while the reference moves (where
- *            the feed-forward knows the friction) and held while it stands
- *            still (where stiction hides the load).
+ *            the feed-forward knows the friction); while it stands still,
+ *            moved only as far as needed to lie within F_C/Ap of pL - pL_ff
+ *            (stiction hides the load within that band).
  *
  * Kad(x) gives the load-pressure loop the damping ratio zeta at the measured
  * position (scheduled, since the hydraulic stiffness triples from mid stroke
