@@ -37,7 +37,8 @@ def build_rig(network, drive_id=5, position_id=6, io_id=7, with_plant=True, x0_m
     return drive, pos, io, coupling
 
 
-def run_master(master, args, out=sys.stdout) -> None:
+def run_master(master, args, out=None) -> None:
+    out = out if out is not None else sys.stdout   # at call time: a default bound at import keeps a stale stream
     from canopen.profiles.p402 import BaseNode402
     drive = BaseNode402(args.drive_id, str(eds_path("drive-cia402.eds")))
     pos = canopen.RemoteNode(args.position_id, str(eds_path("position-cia406.eds")))
