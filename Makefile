@@ -7,7 +7,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv libcmocka-dev \
 	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind \
-	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng clang libclang-rt-14-dev
+	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng clang libclang-rt-14-dev \
+	cmake pkg-config
 
 # The C99 control library: strict warnings, a double and a float build.
 CC ?= gcc
@@ -69,7 +70,7 @@ IO_SIM_SO := $(BUILD)/lib/svsdp-io-sim.so
 RUNTIME_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
 	-Iruntime/src -Iruntime/canopen/include -Ilib/include -Ihosted/include -I$(GEN)
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi install runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
@@ -146,6 +147,40 @@ $(BUILD)/lib-tests/$(1)/%: lib/tests/%.c $(patsubst lib/src/%.c,$(BUILD)/obj/$(1
 	  $$< $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) -lcmocka -lm -o $$@
 endef
 $(foreach r,$(REALS),$(eval $(call LIB_RULES,$(r))))
+
+# The library's version: the three lines of svsdp/version.h, its one source.
+lib_version_part = $(shell sed -n 's/^.define SVSDP_VERSION_$(1) \([0-9]*\)$$/\1/p' lib/include/svsdp/version.h)
+LIB_VERSION := $(call lib_version_part,MAJOR).$(call lib_version_part,MINOR).$(call lib_version_part,PATCH)
+ifneq ($(words $(subst ., ,$(LIB_VERSION))),3)
+$(error lib/include/svsdp/version.h: no SVSDP_VERSION_MAJOR/MINOR/PATCH lines read)
+endif
+
+# `make install [PREFIX=/usr/local] [DESTDIR=]`: the library for embedding
+# (README.md, "Embedding the library"): the headers, both archives, a
+# pkg-config file for each (svsdp-double, svsdp-float) and the CMake package
+# (find_package(svsdp), targets svsdp::double and svsdp::float). DESTDIR
+# stages the files (GNU conventions): the .pc files still name PREFIX.
+PREFIX ?= /usr/local
+INSTALL_LIBDIR := $(DESTDIR)$(PREFIX)/lib
+CMAKE_PKG := $(BUILD)/cmake/svsdpConfig.cmake $(BUILD)/cmake/svsdpConfigVersion.cmake
+# the archives' pointer size, for the CMake version file's check
+LIB_POINTER_SIZE = $(shell echo __SIZEOF_POINTER__ | $(CC) -E -P -x c -)
+
+$(CMAKE_PKG) &: lib/cmake/svsdp-package.cmake lib/cmake/svsdpConfig.cmake.in lib/include/svsdp/version.h
+	cmake -DSVSDP_VERSION=$(LIB_VERSION) -DSVSDP_POINTER_SIZE=$(LIB_POINTER_SIZE) -DOUT=$(BUILD)/cmake \
+	  -P lib/cmake/svsdp-package.cmake
+
+install: $(LIB_ARCHIVES) $(CMAKE_PKG) lib/pkgconfig/svsdp.pc.in
+	install -d $(DESTDIR)$(PREFIX)/include/svsdp $(INSTALL_LIBDIR)/pkgconfig $(INSTALL_LIBDIR)/cmake/svsdp
+	install -m 644 $(LIB_HDR) $(DESTDIR)$(PREFIX)/include/svsdp/
+	install -m 644 $(LIB_ARCHIVES) $(INSTALL_LIBDIR)/
+	@set -e; for r in $(REALS); do \
+	  flags=""; [ $$r = float ] && flags=" -DSVSDP_REAL_FLOAT"; \
+	  sed -e 's|@PREFIX@|$(PREFIX)|' -e "s|@REAL@|$$r|g" -e "s|@REAL_CFLAGS@|$$flags|" \
+	    -e 's|@VERSION@|$(LIB_VERSION)|' lib/pkgconfig/svsdp.pc.in > $(INSTALL_LIBDIR)/pkgconfig/svsdp-$$r.pc; \
+	  echo "installed $(INSTALL_LIBDIR)/pkgconfig/svsdp-$$r.pc"; \
+	done
+	install -m 644 $(CMAKE_PKG) $(INSTALL_LIBDIR)/cmake/svsdp/
 
 # Library unit tests (cmocka), double and float, under ASan + UBSan.
 lib-test: deps-apt $(LIB_TEST_BINS)
