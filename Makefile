@@ -7,7 +7,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv libcmocka-dev \
 	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind \
-	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng clang libclang-rt-14-dev
+	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng clang libclang-rt-14-dev \
+	qemu-system-arm
 
 # The C99 control library: strict warnings, a double and a float build.
 CC ?= gcc
@@ -69,7 +70,7 @@ IO_SIM_SO := $(BUILD)/lib/svsdp-io-sim.so
 RUNTIME_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
 	-Iruntime/src -Iruntime/canopen/include -Ilib/include -Ihosted/include -I$(GEN)
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi test-target target-elf runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
@@ -163,15 +164,51 @@ lib-abi: deps $(BUILD)/lib/libsvsdp_double.a
 	  --arm-cc "$(ARM_CC)" --arm-flags="$(ARM_FLAGS)"
 	$(PY) bindings/abi.py cxx --out $(BUILD)/abi --cxx "$(CXX)" --archive $(BUILD)/lib/libsvsdp_double.a
 
-# Cortex-M4F build of the library (float, -Os) and its size.
-lib-arm: deps-apt
-	@mkdir -p $(BUILD)/arm
-	@set -e; for f in $(LIB_SRC); do \
-	  echo "$(ARM_CC) ... $$f"; \
-	  $(ARM_CC) $(LIB_WARN) $(ARM_FLAGS) -Ilib/include -c $$f -o $(BUILD)/arm/$$(basename $$f .c).o; \
-	done
-	arm-none-eabi-ar rcs $(BUILD)/arm/libsvsdp_m4f.a $(BUILD)/arm/*.o
+# Cortex-M4F build of the library (float, -Os) and its size: code size and
+# stack frames per block (-fstack-usage, -fcallgraph-info: bench/target_sizes.py).
+ARM_OBJS := $(patsubst lib/src/%.c,$(BUILD)/arm/%.o,$(LIB_SRC))
+
+$(BUILD)/arm/%.o: lib/src/%.c $(LIB_HDR)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(LIB_WARN) $(ARM_FLAGS) -g -fstack-usage -fcallgraph-info=su -Ilib/include -c $< -o $@
+
+$(BUILD)/arm/libsvsdp_m4f.a: $(ARM_OBJS)
+	rm -f $@
+	arm-none-eabi-ar rcs $@ $^
+
+lib-arm: deps-apt $(BUILD)/arm/libsvsdp_m4f.a
 	arm-none-eabi-size -t $(BUILD)/arm/libsvsdp_m4f.a
+	python3 bench/target_sizes.py $(BUILD)/arm
+
+# The library's C tests on a Cortex-M4F model: QEMU's mps2-an386 with
+# semihosting (docs/target.md). The library objects are lib-arm's (float,
+# ARM_FLAGS: the code that ships); each lib/tests/test_*.c is linked with
+# the start-up code and a cmocka subset (lib/tests/target/) into one ELF.
+TARGET_DIR := lib/tests/target
+TARGET_BUILD := $(BUILD)/target
+TARGET_ELFS := $(patsubst lib/tests/%.c,$(TARGET_BUILD)/%.elf,$(LIB_TESTS))
+TARGET_CFLAGS := $(LIB_WARN) -Wno-conversion $(ARM_FLAGS) -g -Ilib/include -Ilib/tests -I$(dir $(LIB_FIELDS)) \
+	-isystem $(TARGET_DIR)
+TARGET_LDFLAGS := -T $(TARGET_DIR)/mps2-an386.ld --specs=rdimon.specs -nostartfiles -Wl,--gc-sections
+TARGET_RUNTIME_OBJS := $(TARGET_BUILD)/obj/startup.o $(TARGET_BUILD)/obj/cmocka_target.o
+TARGET_HDR := $(wildcard $(TARGET_DIR)/*.h) $(wildcard lib/tests/*.h)
+
+$(TARGET_BUILD)/obj/%.o: $(TARGET_DIR)/%.c $(TARGET_HDR)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(TARGET_CFLAGS) -c $< -o $@
+
+$(TARGET_BUILD)/%.elf: lib/tests/%.c $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(TARGET_HDR) $(LIB_HDR) $(LIB_FIELDS) \
+		$(TARGET_DIR)/mps2-an386.ld
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(TARGET_CFLAGS) $< $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(TARGET_LDFLAGS) -lm -o $@
+
+test-target: deps-apt $(TARGET_ELFS)
+	$(TARGET_DIR)/run $(TARGET_ELFS)
+
+# One test program from any source: make target-elf TARGET_SRC=x.c TARGET_ELF=x.elf
+# (tests/test_target.py builds a failing one to see the runner fail).
+target-elf: $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(LIB_FIELDS)
+	$(ARM_CC) $(TARGET_CFLAGS) $(TARGET_SRC) $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(TARGET_LDFLAGS) -lm -o $(TARGET_ELF)
 
 $(GEN)/svsdp_dbc.c $(GEN)/svsdp_dbc.h: configs/svsdp.dbc $(VENV)/.stamp
 	@mkdir -p $(GEN)
@@ -322,6 +359,8 @@ fuzz-smoke: $(FUZZ_BINS) $(BUILD)/fuzz/.corpus $(BUILD)/gen/svsdp_dbc.h
 	@set -e; for t in $(FUZZ_TARGETS); do runtime/fuzz/run $(BUILD) $$t $(FUZZ_SMOKE_SECONDS); done
 
 test: all lib-test lib-abi runtime-test $(RUNTIME_TEST_TOOLS) fuzz-smoke
+	@if command -v qemu-system-arm >/dev/null; then $(MAKE) test-target; \
+	else echo "test-target skipped: no qemu-system-arm"; fi
 	$(VENV)/bin/pytest
 
 # The main job: the cyclic runtime in real time with the simulated plant on
