@@ -10,7 +10,8 @@
  *   move's target; at once READY again when there was none)
  *   any --DISABLE--> DISABLED (STOP 0; in FAULT the drive is disabled, the
  *   fault stays latched)
- *   READY, TRACKING, HOLD --STOP--> STOPPING (category 2) --(stopped)--> READY
+ *   READY, TRACKING --STOP--> STOPPING (category 2) --(stopped)--> READY (HOLD
+ *   is stopped already: STOP leaves it HOLD)
  *   any enabled state --QUICK_STOP--> STOPPING (category 1) --(stopped)--> DISABLED
  *   any enabled state --fault--> by the fault's stop category:
  *     STOP 0: FAULT at once, drive disabled, safe outputs;
