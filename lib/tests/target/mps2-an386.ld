@@ -1,15 +1,16 @@
 /* QEMU's mps2-an386 (Cortex-M4, the AN385 memory map): ZBT SSRAM1, 4 MB at
  * 0x00000000, holds the image (QEMU loads the ELF there and boots from the
  * vector table at 0); ZBT SSRAM2/3, 4 MB at 0x20000000, is the RAM. The
- * stack is generous (the tests keep whole controller states and
- * design scans on it); the heap (newlib's stdio buffers) gets the rest. */
+ * stack: 64 KiB, generous (the deepest test program uses under 4 KiB:
+ * startup.c reports each one's use at exit); the heap (newlib's stdio
+ * buffers) gets the RAM between .bss and the stack. */
 MEMORY
 {
     CODE (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
     RAM  (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-STACK_SIZE = 512K;
+STACK_SIZE = 64K;
 
 ENTRY(reset_handler)
 

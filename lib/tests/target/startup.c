@@ -13,7 +13,12 @@ int main(void);
 void initialise_monitor_handles(void); /* newlib rdimon: opens stdin/stdout/stderr */
 
 /* Symbols of the linker script. */
-extern uint32_t __data_load__, __data_start__, __data_end__, __bss_start__, __bss_end__, __stack_top__;
+extern uint32_t __data_load__, __data_start__, __data_end__, __bss_start__, __bss_end__, __stack_top__,
+    __stack_limit__;
+
+/* The stack is painted with this at reset; at exit the words still
+ * holding it tell how deep the program went (the test's report). */
+#define STACK_PAINT 0xDEADBEEFu
 
 /* ARM semihosting (ARM IHI 0057): SYS_EXIT_EXTENDED takes {reason, code}. */
 #define SYS_EXIT_EXTENDED 0x20u
@@ -26,7 +31,19 @@ static uint32_t semihost(uint32_t op, const void *arg) {
     return r0;
 }
 
+/* Bytes of the stack used since reset: from the top down to the deepest
+ * word that no longer holds the paint. */
+static uint32_t stack_used(void) {
+    const uint32_t *w = &__stack_limit__;
+    while (w < &__stack_top__ && *w == STACK_PAINT) {
+        ++w;
+    }
+    return (uint32_t)((uintptr_t)&__stack_top__ - (uintptr_t)w);
+}
+
 void target_exit(int code) {
+    printf("[  STACK   ] %lu of %lu bytes used (the tests, newlib and the library)\n", (unsigned long)stack_used(),
+           (unsigned long)((uintptr_t)&__stack_top__ - (uintptr_t)&__stack_limit__));
     fflush(NULL);
     const uint32_t block[2] = {ADP_STOPPED_APPLICATION_EXIT, (uint32_t)code};
     (void)semihost(SYS_EXIT_EXTENDED, block);
@@ -50,6 +67,11 @@ void reset_handler(void) {
     }
     for (uint32_t *dst = &__bss_start__; dst < &__bss_end__;) {
         *dst++ = 0u;
+    }
+    uint32_t *sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    for (volatile uint32_t *w = &__stack_limit__; w < sp - 16;) { /* below this frame */
+        *w++ = STACK_PAINT;
     }
     initialise_monitor_handles();
     target_exit(main());
