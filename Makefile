@@ -167,16 +167,18 @@ lib-abi: deps $(BUILD)/lib/libsvsdp_double.a
 # Cortex-M4F build of the library (float, -Os) and its size: code size and
 # stack frames per block (-fstack-usage, -fcallgraph-info: bench/target_sizes.py).
 ARM_OBJS := $(patsubst lib/src/%.c,$(BUILD)/arm/%.o,$(LIB_SRC))
+ARM_CALLGRAPHS := $(ARM_OBJS:.o=.ci)
 
-$(BUILD)/arm/%.o: lib/src/%.c $(LIB_HDR)
+# one compile writes the object, its .su and its .ci
+$(BUILD)/arm/%.o $(BUILD)/arm/%.ci: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $(dir $@)
-	$(ARM_CC) $(LIB_WARN) $(ARM_FLAGS) -g -fstack-usage -fcallgraph-info=su -Ilib/include -c $< -o $@
+	$(ARM_CC) $(LIB_WARN) $(ARM_FLAGS) -g -fstack-usage -fcallgraph-info=su -Ilib/include -c $< -o $(@D)/$*.o
 
 $(BUILD)/arm/libsvsdp_m4f.a: $(ARM_OBJS)
 	rm -f $@
 	arm-none-eabi-ar rcs $@ $^
 
-lib-arm: deps-apt $(BUILD)/arm/libsvsdp_m4f.a
+lib-arm: deps-apt $(BUILD)/arm/libsvsdp_m4f.a $(ARM_CALLGRAPHS)
 	arm-none-eabi-size -t $(BUILD)/arm/libsvsdp_m4f.a
 	python3 bench/target_sizes.py $(BUILD)/arm
 

@@ -28,6 +28,11 @@ void fails(void **unused) {
     print_message("not reached\n");
 }
 
+void fails_msg(void **unused) {
+    (void)unused;
+    fail_msg("field %s[%zu] not written, %d%%", "x_m", (size_t)3, 50);
+}
+
 void fails_close(void **unused) {
     (void)unused;
     assert_close(1.0f, 1.5f, 0.1);
@@ -42,7 +47,7 @@ void faults(void **unused) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        %s
+        TESTS
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
@@ -58,7 +63,7 @@ def build(tmp_path_factory):
 
     def build_program(name: str, tests: list[str]) -> pathlib.Path:
         src = out / f"{name}.c"
-        src.write_text(PROGRAM % ", ".join(f"cmocka_unit_test({t})" for t in tests))
+        src.write_text(PROGRAM.replace("TESTS", ", ".join(f"cmocka_unit_test({t})" for t in tests)))
         elf = out / f"{name}.elf"
         subprocess.run(["make", "-s", "--no-print-directory", "-C", str(ROOT), "target-elf",
                         f"TARGET_SRC={src}", f"TARGET_ELF={elf}"], check=True, capture_output=True, text=True)
@@ -73,15 +78,16 @@ def run(*elfs: pathlib.Path) -> subprocess.CompletedProcess:
 
 
 def test_a_failing_assertion_fails_the_run(build):
-    elf = build("failing", ["passes", "fails", "fails_close"])
+    elf = build("failing", ["passes", "fails", "fails_msg", "fails_close"])
     r = run(elf)
     assert r.returncode == 1, r.stdout
     # the program's exit status is its number of failed tests
-    assert f"{elf} (exit 2)" in r.stdout
+    assert f"{elf} (exit 3)" in r.stdout
     assert "[       OK ] passes" in r.stdout
     assert "[  FAILED  ] fails\n" in r.stdout and "[  FAILED  ] fails_close" in r.stdout
     assert "-3 (0xfffffffffffffffd) != 7 (0x7)" in r.stdout  # the values, as cmocka prints them
     assert "1.0f = 1, 1.5f = 1.5" in r.stdout
+    assert "ERROR: field x_m[3] not written, 50%" in r.stdout  # C99 %zu, which this newlib lacks
     assert "not reached" not in r.stdout  # a failed assertion ends the test
     assert "FAILED:" in r.stdout
 

@@ -14,17 +14,49 @@ enum { RESULT_PASS, RESULT_FAIL, RESULT_SKIP };
 static jmp_buf test_exit;   /* where a failing assertion returns to */
 static int test_running;    /* an assertion outside a test ends the program */
 
+/* Debian's newlib for arm-none-eabi has no C99 %z (it prints "zu"); size_t
+ * is unsigned int here, so a format's z modifiers are dropped (the tests'
+ * messages print size_t with %zu). */
+typedef char size_t_is_unsigned_int[sizeof(size_t) == sizeof(unsigned) ? 1 : -1];
+
+static const char *without_z(const char *format, char *buf, size_t n) {
+    size_t j = 0;
+    for (const char *c = format; *c != '\0'; ++c) {
+        if (j + 3 >= n) { /* room for two characters and the end */
+            return format; /* too long to rewrite: as it is */
+        }
+        buf[j++] = *c;
+        if (*c == '%' && c[1] == '%') {
+            buf[j++] = *++c;
+        } else if (*c == '%') {
+            while (c[1] != '\0' && strchr("-+ #0123456789.*", c[1]) != NULL && j + 3 < n) {
+                buf[j++] = *++c;
+            }
+            if (c[1] == 'z') {
+                ++c;
+            }
+        }
+    }
+    buf[j] = '\0';
+    return buf;
+}
+
+static void vprint(FILE *to, const char *format, va_list ap) {
+    char buf[256];
+    vfprintf(to, without_z(format, buf, sizeof buf), ap);
+}
+
 void print_message(const char *format, ...) {
     va_list ap;
     va_start(ap, format);
-    vprintf(format, ap);
+    vprint(stdout, format, ap);
     va_end(ap);
 }
 
 void print_error(const char *format, ...) {
     va_list ap;
     va_start(ap, format);
-    vfprintf(stderr, format, ap);
+    vprint(stderr, format, ap);
     va_end(ap);
 }
 
