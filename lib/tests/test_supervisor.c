@@ -312,6 +312,29 @@ static void the_drive_fault_bit_stops_at_once(void **unused) {
     assert_int_equal(r.s.faults, 0u);
 }
 
+/* The drive's speed against the first-order model of its reference
+ * (lag 1.3 ms): 0 rad/s measured for a 100 rad/s reference is 100 rad/s off
+ * (> 20) from the second cycle on, SPEED_DEVIATION (STOP 0) once that has
+ * lasted over 50 ms: not within 40 ms, by 100 ms. While the drive reports
+ * its limit bit it cannot follow by design and the check waits. */
+static void the_speed_deviation_waits_while_the_drive_reports_its_limit(void **unused) {
+    (void)unused;
+    rig_t r;
+    rig_init(&r);
+    to_tracking(&r);
+    r.in.wm_ref_radps = SVSDP_R(100.0);
+    r.in.drive_status = SVSDP_DRIVE_ENABLED | SVSDP_DRIVE_LIMIT;
+    run(&r, 30);
+    assert_int_equal(r.s.state, SVSDP_STATE_TRACKING);
+    assert_int_equal(r.s.faults, 0u);
+    r.in.drive_status = SVSDP_DRIVE_ENABLED;
+    run(&r, 4);
+    assert_int_equal(r.s.state, SVSDP_STATE_TRACKING);
+    run(&r, 6);
+    assert_int_equal(r.s.state, SVSDP_STATE_FAULT);
+    assert_int_equal(r.s.faults, SVSDP_FAULT_SPEED_DEVIATION);
+}
+
 /* ---- stale inputs ---------------------------------------------------------- */
 
 static void a_stale_input_while_enabled_is_stop_0(void **unused) {
@@ -745,6 +768,7 @@ int main(void) {
         cmocka_unit_test(the_power_stage_must_report_enabled_in_time),
         cmocka_unit_test(the_power_stage_dropping_out_is_a_fault_at_once),
         cmocka_unit_test(the_drive_fault_bit_stops_at_once),
+        cmocka_unit_test(the_speed_deviation_waits_while_the_drive_reports_its_limit),
         cmocka_unit_test(a_stale_input_while_enabled_is_stop_0),
         cmocka_unit_test(the_first_sample_after_a_gap_is_no_rate_fault),
         cmocka_unit_test(move_only_from_ready_and_within_the_end_limits),
