@@ -70,7 +70,7 @@ IO_SIM_SO := $(BUILD)/lib/svsdp-io-sim.so
 RUNTIME_CFLAGS := -std=c11 -O2 -g -fPIC -Wall -Wextra -Werror -pedantic -Wshadow -D_GNU_SOURCE \
 	-Iruntime/src -Iruntime/canopen/include -Ilib/include -Ihosted/include -I$(GEN)
 
-.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi test-target target-elf runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
+.PHONY: all deps deps-apt deps-venv lib lib-test lib-arm lib-abi test-target bench-target target-elf runtime runtime-test test run bench sweep clean fuzz fuzz-smoke
 # keep intermediate objects (the sanitizer objects are only prerequisites)
 .SECONDARY:
 
@@ -206,6 +206,15 @@ $(TARGET_BUILD)/%.elf: lib/tests/%.c $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(TARGET
 
 test-target: deps-apt $(TARGET_ELFS)
 	$(TARGET_DIR)/run $(TARGET_ELFS)
+
+# The stack the controller's calls use on the target, libm included (bench/target_stack.c).
+$(TARGET_BUILD)/target_stack.elf: bench/target_stack.c $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(TARGET_HDR) $(LIB_HDR) \
+		$(TARGET_DIR)/mps2-an386.ld
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(TARGET_CFLAGS) $< $(TARGET_RUNTIME_OBJS) $(ARM_OBJS) $(TARGET_LDFLAGS) -lm -o $@
+
+bench-target: deps-apt $(TARGET_BUILD)/target_stack.elf
+	$(TARGET_DIR)/run $(TARGET_BUILD)/target_stack.elf
 
 # One test program from any source: make target-elf TARGET_SRC=x.c TARGET_ELF=x.elf
 # (tests/test_target.py builds a failing one to see the runner fail).
@@ -385,6 +394,8 @@ $(BUILD)/bench/controller_replay: bench/controller_replay.c $(BUILD)/lib/libsvsd
 	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -Ilib/include $< $(BUILD)/lib/libsvsdp_double.a -lm -o $@
 
 bench: all $(BUILD)/bench/controller_replay lib-arm $(BUILD)/tests/slcan_rig
+	@if command -v qemu-system-arm >/dev/null; then $(MAKE) bench-target; \
+	else echo "bench-target skipped: no qemu-system-arm"; fi
 	$(PY) bench/bench_plant.py
 	$(PY) bench/bench_closed_loop.py
 	$(PY) bench/bench_controller.py

@@ -42,7 +42,7 @@ static uint32_t stack_used(void) {
 }
 
 void target_exit(int code) {
-    printf("[  STACK   ] %lu of %lu bytes used (the tests, newlib and the library)\n", (unsigned long)stack_used(),
+    printf("[  STACK   ] %lu of %lu bytes used (the program, newlib and the library)\n", (unsigned long)stack_used(),
            (unsigned long)((uintptr_t)&__stack_top__ - (uintptr_t)&__stack_limit__));
     fflush(NULL);
     const uint32_t block[2] = {ADP_STOPPED_APPLICATION_EXIT, (uint32_t)code};
