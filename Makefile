@@ -8,7 +8,9 @@ PY := $(VENV)/bin/python
 APT_PACKAGES := g++ make libeigen3-dev python3-dev python3-venv libcmocka-dev \
 	gcc-arm-none-eabi libnewlib-arm-none-eabi valgrind \
 	cyclonedds-dev cyclonedds-tools libcyaml-dev socat rt-tests stress-ng clang libclang-rt-14-dev \
-	cmake pkg-config qemu-system-arm
+	cmake pkg-config
+# installed without their recommended packages (QEMU's would bring a GUI)
+APT_PACKAGES_BARE := qemu-system-arm
 
 # The C99 control library: strict warnings, a double and a float build.
 CC ?= gcc
@@ -84,13 +86,16 @@ deps: deps-apt deps-venv
 
 # Install the Debian packages that are missing (sudo when not root).
 deps-apt:
-	@missing=""; for p in $(APT_PACKAGES); do \
-	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || missing="$$missing $$p"; \
+	@missing=""; bare=""; for p in $(APT_PACKAGES) $(APT_PACKAGES_BARE); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" && continue; \
+	  case " $(APT_PACKAGES_BARE) " in *" $$p "*) bare="$$bare $$p";; *) missing="$$missing $$p";; esac; \
 	done; \
-	if [ -n "$$missing" ]; then \
+	if [ -n "$$missing$$bare" ]; then \
 	  sudo=""; [ "$$(id -u)" -eq 0 ] || sudo=sudo; \
-	  echo "deps: installing$$missing"; \
-	  $$sudo apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq $$missing; \
+	  echo "deps: installing$$missing$$bare"; \
+	  $$sudo apt-get update -qq; \
+	  [ -z "$$missing" ] || DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq $$missing; \
+	  [ -z "$$bare" ] || DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$bare; \
 	fi
 
 deps-venv: $(VENV)/.stamp
