@@ -7,6 +7,8 @@ import subprocess
 import sys
 import tempfile
 
+import numpy as np
+
 
 from svsdp.sim.run import run_scenario
 
@@ -22,10 +24,16 @@ def record_inputs(tmp: pathlib.Path):
     ffi = ctrl.ffi
     log, period = run.result["log"], run.scenario.control_period_s
     inputs = ffi.new("svsdp_controller_inputs_t[]", len(log))
+    enabled = run.result["controller"]["drive_enable"]
     for k in range(len(log)):
         i = inputs[k]
         i.x_m, i.pA_Pa, i.pB_Pa, i.wm_radps = (float(log[f][k]) for f in ("x_m", "pA_Pa", "pB_Pa", "wm_radps"))
         i.dt_s = period
+        # the drive as the rollout reports it: its power stage follows last
+        # cycle's enable (without it the replay faults DRIVE_NOT_READY after
+        # the enable timeout and measures the FAULT path)
+        i.drive_status = ((cm.DRIVE_ENABLED if k > 0 and enabled[k - 1] else 0)
+                          | (cm.DRIVE_LIMIT if log["drive_limited"][k] else 0))
     # the requests at the cycles the run issued them
     for row in run.result["requests"]:
         k = int(round(row["t_s"] / period))
@@ -33,17 +41,19 @@ def record_inputs(tmp: pathlib.Path):
         inputs[k].target_m = row["target_m"]
     (tmp / "params.bin").write_bytes(bytes(ffi.buffer(ctrl.params)))
     (tmp / "inputs.bin").write_bytes(bytes(ffi.buffer(inputs)))
-    return len(log)
+    return len(log), float(np.sum(run.result["controller"]["wm_ref_radps"]))
 
 
 def main():
     with tempfile.TemporaryDirectory() as folder:
         tmp = pathlib.Path(folder)
-        n = record_inputs(tmp)
+        n, wm_sum = record_inputs(tmp)
         args = [str(REPLAY), str(tmp / "params.bin"), str(tmp / "inputs.bin")]
         timed = min((subprocess.run(args + ["20"], capture_output=True, text=True, check=True).stdout
                      for _ in range(5)), key=lambda s: float(re.search(r"ns_per_step (\S+)", s).group(1)))
         ns = float(re.search(r"ns_per_step (\S+)", timed).group(1))
+        once = subprocess.run(args + ["1"], capture_output=True, text=True, check=True).stdout
+        checksum = float(re.search(r"checksum (\S+)", once).group(1))
         size = int(re.search(r"sizeof_state (\d+)", timed).group(1))
         out = tmp / "callgrind.out"
         subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
@@ -51,6 +61,9 @@ def main():
                        capture_output=True, text=True, check=True)
         total = int(re.search(r"^summary:\s+(\d+)", out.read_text(), re.M).group(1))
     print(f"controller benchmark: fig9-tracking replay, {n} cycles")
+    same = abs(checksum - wm_sum) <= 1e-5 * max(1.0, abs(wm_sum))
+    print(f"  replay {'reproduces' if same else 'DOES NOT reproduce'} the run's speed references "
+          f"(sum {checksum:.6g} rad/s against {wm_sum:.6g} rad/s)")
     print(f"  host: {ns:8.1f} ns per svsdp_controller_step (best of 5 x 20 replays)")
     print(f"  host: {total / n:8.0f} instructions per step (callgrind, deterministic)   target <= 2000")
     print(f"  sizeof(svsdp_controller_state_t) = {size} bytes                          target <= 1024")
