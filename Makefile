@@ -14,6 +14,7 @@ CC ?= gcc
 LIB_WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wdouble-promotion -Wshadow
 LIB_SRC := $(wildcard lib/src/*.c)
 LIB_HDR := $(wildcard lib/include/svsdp/*.h)
+LIB_SRC_HDR := $(wildcard lib/src/*.h)
 LIB_TESTS := $(wildcard lib/tests/test_*.c)
 REALS := double float
 real_flag = $(if $(filter float,$(1)),-DSVSDP_REAL_FLOAT,)
@@ -120,7 +121,7 @@ lib: $(LIB_ARCHIVES)
 
 # Library objects: host (PIC, for cffi), sanitizer (unit tests), ARM.
 define LIB_RULES
-$(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR)
+$(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR) $(LIB_SRC_HDR)
 	@mkdir -p $$(dir $$@)
 	$(CC) $(LIB_WARN) -O2 -fPIC $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
@@ -135,7 +136,7 @@ $(BUILD)/.lib-cffi-$(1): $(BUILD)/lib/libsvsdp_$(1).a $(LIB_HDR) bindings/build_
 	install -m 755 $(BUILD)/cffi-lib-$(1)/svsdp/_lib_$(1)*.so harness/svsdp/
 	@touch $$@
 
-$(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR)
+$(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR) $(LIB_SRC_HDR)
 	@mkdir -p $$(dir $$@)
 	$(CC) $(LIB_WARN) -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
@@ -222,7 +223,7 @@ $(BUILD)/tests/test_slcan: runtime/tests/test_slcan.c $(CAN_SRC) $(GEN)/svsdp_db
 	  -lcmocka -lm -pthread -o $@
 
 $(BUILD)/tests/test_commands: runtime/tests/test_commands.c runtime/src/rt_commands.c lib/src/supervisor.c \
-		$(RUNTIME_HDR) $(LIB_HDR) $(GEN)/svsdp.h
+		$(RUNTIME_HDR) $(LIB_HDR) $(LIB_SRC_HDR) $(GEN)/svsdp.h
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_commands.c runtime/src/rt_commands.c \
 	  lib/src/supervisor.c -lcmocka -lm -o $@
@@ -288,7 +289,7 @@ $(BUILD)/fuzz/fuzz_slcan: runtime/fuzz/fuzz_slcan.c runtime/src/rt_slcan.c runti
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lm -o $@
 
 $(BUILD)/fuzz/fuzz_commands: runtime/fuzz/fuzz_commands.c runtime/src/rt_commands.c lib/src/supervisor.c \
-		$(RUNTIME_HDR) $(LIB_HDR) $(GEN)/svsdp.h | deps-apt
+		$(RUNTIME_HDR) $(LIB_HDR) $(LIB_SRC_HDR) $(GEN)/svsdp.h | deps-apt
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lm -o $@
 
@@ -297,7 +298,7 @@ $(BUILD)/fuzz/fuzz_config: runtime/fuzz/fuzz_config.c runtime/src/rt_config.c $(
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lcyaml -lm -o $@
 
-$(BUILD)/fuzz/fuzz_overrides: runtime/fuzz/fuzz_overrides.c $(HOSTED_SRC) $(LIB_SRC) $(HOSTED_HDR) $(LIB_HDR) | deps-apt
+$(BUILD)/fuzz/fuzz_overrides: runtime/fuzz/fuzz_overrides.c $(HOSTED_SRC) $(LIB_SRC) $(HOSTED_HDR) $(LIB_HDR) $(LIB_SRC_HDR) | deps-apt
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) $(filter %.c,$^) -lcyaml -lm -o $@
 

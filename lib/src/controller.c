@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "minmax.h"
 
 
 /* The trajectory and its reference at rest at x. */

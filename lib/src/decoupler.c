@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
 
 int svsdp_decoupler_check(const svsdp_decoupler_params_t *p) {

@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "minmax.h"
 
 int svsdp_level_init(const svsdp_level_params_t *p, svsdp_level_state_t *state) {
     if (p == NULL || state == NULL) {

@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "minmax.h"
 
 static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
 static int non_negative(svsdp_real v) { return svsdp_finite(v) && v >= SVSDP_R(0.0); }

@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 static svsdp_real clamp(svsdp_real v, svsdp_real lo, svsdp_real hi) {
     return svsdp_fmin(svsdp_fmax(v, lo), hi);
 }

@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 /* C99 static assertion: the number in the header is the set it names */
 typedef char svsdp_stop0_only_is_the_named_set
     [(SVSDP_FAULTS_STOP0_ONLY ==

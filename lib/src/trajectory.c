@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 #define NSEG SVSDP_TRAJECTORY_SEGMENTS
 
 static int params_ok(const svsdp_trajectory_params_t *p) {

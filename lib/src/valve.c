@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 #define LAST (SVSDP_VALVE_TABLE_POINTS - 1)
 
 int svsdp_valve_check(const svsdp_valve_params_t *p) {
