@@ -120,10 +120,13 @@ $(HOSTED_LIB): $(HOSTED_OBJ)
 lib: $(LIB_ARCHIVES)
 
 # Library objects: host (PIC, for cffi), sanitizer (unit tests), ARM.
+# The host objects are PIC but linked statically, never interposed:
+# -fno-semantic-interposition lets gcc inline a public function into its
+# callers in the same file (svsdp_w2_finite, svsdp_supervisor_drive_enabled).
 define LIB_RULES
 $(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR) $(LIB_SRC_HDR)
 	@mkdir -p $$(dir $$@)
-	$(CC) $(LIB_WARN) -O2 -fPIC $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
+	$(CC) $(LIB_WARN) -O2 -fPIC -fno-semantic-interposition $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
 $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 	@mkdir -p $$(dir $$@)
