@@ -301,8 +301,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     if (!svsdp_finite(sup.following_error_m)) {
         sup.following_error_m = SVSDP_R(0.0);
     }
-    unsigned present = svsdp_supervisor_check(&p->supervisor, &s->supervisor, &sup);
+    svsdp_supervisor_state_t advanced; /* the monitors with this cycle's sample, for the supervisor's step */
+    unsigned present = svsdp_supervisor_check_advance(&p->supervisor, &s->supervisor, &sup, &advanced);
     out->refusal = (int32_t)handle_request(p, s, in, present);
+    /* no request took effect: the supervisor's state is still the one its check advanced */
+    const int as_checked = in->request == SVSDP_REQUEST_NONE || out->refusal != (int32_t)SVSDP_REFUSAL_NONE;
     plan_stop(p, s);
 
     const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
@@ -427,7 +430,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     s->pressure_limited = limited;
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
-    svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    if (as_checked) {
+        svsdp_supervisor_step_advanced(&p->supervisor, &s->supervisor, &advanced, &sup, present);
+    } else {
+        svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    }
     plan_stop(p, s); /* a fault reaction's stop starts with the next cycle */
     if (was_pressurizing && s->supervisor.state == SVSDP_STATE_READY) {
         /* hold where the pressurizing motion left the piston: no step in the error */

@@ -208,6 +208,13 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
 
 unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_supervisor_state_t *s,
                                 const svsdp_supervisor_inputs_t *in) {
+    svsdp_supervisor_state_t advanced;
+    return svsdp_supervisor_check_advance(p, s, in, &advanced);
+}
+
+unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *p, const svsdp_supervisor_state_t *s,
+                                        const svsdp_supervisor_inputs_t *in, svsdp_supervisor_state_t *advanced) {
+    *advanced = *s;
     unsigned f = in->external_faults | in->control_faults;
     if (in->stale != 0u) {
         f |= SVSDP_FAULT_STALE_INPUT;
@@ -219,8 +226,7 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
     if (!finite_all(meas, 4)) {
         return f | SVSDP_FAULT_SENSOR_INVALID;
     }
-    svsdp_supervisor_state_t copy = *s;
-    f |= advance_monitors(p, &copy, in);
+    f |= advance_monitors(p, advanced, in);
     if (in->x_m < p->x_min_m || in->x_m > p->x_max_m) {
         f |= SVSDP_FAULT_POSITION_RANGE;
     }
@@ -404,10 +410,15 @@ static void react(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *
     }
 }
 
-svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
-                                    const svsdp_supervisor_inputs_t *in, unsigned present) {
+/* The step; with `advanced` (the check's, the state unchanged since) the
+ * monitors are taken from it instead of advanced again. */
+static svsdp_state_t step(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                          const svsdp_supervisor_state_t *advanced, const svsdp_supervisor_inputs_t *in,
+                          unsigned present) {
     const svsdp_real meas[] = {in->x_m, in->pA_Pa, in->pB_Pa, in->wm_radps};
-    if (finite_all(meas, 4)) {
+    if (advanced != NULL) {
+        *s = *advanced;
+    } else if (finite_all(meas, 4)) {
         (void)advance_monitors(p, s, in);
     }
     if (s->state != SVSDP_STATE_DISABLED && present != 0u) {
@@ -450,6 +461,17 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
         s->have_last = in->stale == 0u;
     }
     return (svsdp_state_t)s->state;
+}
+
+svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                    const svsdp_supervisor_inputs_t *in, unsigned present) {
+    return step(p, s, NULL, in, present);
+}
+
+svsdp_state_t svsdp_supervisor_step_advanced(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                             const svsdp_supervisor_state_t *advanced,
+                                             const svsdp_supervisor_inputs_t *in, unsigned present) {
+    return step(p, s, advanced, in, present);
 }
 
 const char *svsdp_state_name(int state) {

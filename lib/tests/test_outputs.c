@@ -64,6 +64,33 @@ static void check_written(const char *what, const char *fcase, const svsdp_field
     }
 }
 
+/* Fails naming the field in which a and b differ (bit for bit). */
+static void check_same(const char *what, const char *fcase, const svsdp_field_t *fields, const void *a,
+                       const void *b) {
+    const unsigned char *pa = a, *pb = b;
+    for (const svsdp_field_t *f = fields; f->name != NULL; ++f) {
+        if (memcmp(pa + f->offset, pb + f->offset, f->size) != 0) {
+            fail_msg("%s, %s: field %s differs", what, fcase, f->name);
+        }
+    }
+}
+
+/* The supervisor's cycle both ways: check + step, and check_advance +
+ * step_advanced (the monitors advanced once); fails unless the conditions
+ * and the states after them are the same. Leaves the first way's in *s. */
+static unsigned supervisor_cycle_both_ways(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                           const svsdp_supervisor_inputs_t *in, const char *fcase) {
+    static const svsdp_field_t fstate[] = SVSDP_FIELDS_svsdp_supervisor_state_t;
+    svsdp_supervisor_state_t once = *s, advanced;
+    const unsigned present = svsdp_supervisor_check(p, s, in);
+    assert_int_equal(svsdp_supervisor_check_advance(p, &once, in, &advanced), present);
+    const svsdp_state_t next = svsdp_supervisor_step(p, s, in, present);
+    assert_int_equal(svsdp_supervisor_step_advanced(p, &once, &advanced, in, present), next);
+    assert_int_equal(next, s->state);
+    check_same("svsdp_supervisor_step_advanced", fcase, fstate, s, &once);
+    return present;
+}
+
 /* Fails naming the field when a real field of s is not finite. */
 static void check_finite(const char *what, const char *fcase, const svsdp_field_t *fields, const void *s) {
     const unsigned char *p = s;
@@ -662,6 +689,22 @@ static void supervisor_on_nan(void **unused) {
         assert_int_equal(present, 0u);
         assert_int_equal(svsdp_supervisor_step(&cp.supervisor, &sg, &good, present), SVSDP_STATE_READY);
     }
+    {
+        /* a move's worth of samples through the monitors (drive, speed
+         * model, cross-check windows, stuck sensors), both ways */
+        svsdp_supervisor_state_t sg = s;
+        svsdp_supervisor_inputs_t in = good;
+        for (int k = 0; k < 400; ++k) {
+            in.wm_ref_radps = SVSDP_R(60.0) * (svsdp_real)sin(0.02 * k);
+            in.wm_radps = SVSDP_R(0.9) * in.wm_ref_radps;
+            in.pump_velocity_mps = SVSDP_R(1e-3) * in.wm_radps;
+            in.compression_velocity_mps = SVSDP_R(1e-5) * in.wm_radps;
+            in.x_m += in.pump_velocity_mps * in.dt_s;
+            in.pA_Pa += (k % 7 == 0) ? SVSDP_R(0.0) : SVSDP_R(100.0);
+            in.held = (k % 50 == 49) ? (unsigned)SVSDP_STALE_POSITION : 0u;
+            (void)supervisor_cycle_both_ways(&cp.supervisor, &sg, &in, "a move");
+        }
+    }
     char fcase[80];
     for (size_t k = 0;; ++k) {
         svsdp_supervisor_inputs_t in = good;
@@ -670,11 +713,9 @@ static void supervisor_on_nan(void **unused) {
             break;
         }
         svsdp_supervisor_state_t sa = s;
-        const unsigned present = svsdp_supervisor_check(&cp.supervisor, &sa, &in);
+        const unsigned present = supervisor_cycle_both_ways(&cp.supervisor, &sa, &in, fcase);
         expect(svsdp_supervisor_request(&cp.supervisor, &sa, SVSDP_REQUEST_NONE, NAN, 0u, present),
                SVSDP_REFUSAL_NONE);
-        const svsdp_state_t next = svsdp_supervisor_step(&cp.supervisor, &sa, &in, present);
-        expect(next, sa.state);
         /* no NaN enters the state; a NaN measurement is a fault with STOP 0 */
         check_finite(what, fcase, fstate, &sa);
         const int measurement = !isfinite(in.x_m) || !isfinite(in.pA_Pa) || !isfinite(in.pB_Pa) ||

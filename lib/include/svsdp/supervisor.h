@@ -209,6 +209,13 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *params, svsdp_supervi
 unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *params, const svsdp_supervisor_state_t *state,
                                 const svsdp_supervisor_inputs_t *in);
 
+/* svsdp_supervisor_check that also writes to *advanced the state with this
+ * cycle's sample in the monitors, which svsdp_supervisor_step would compute
+ * again (for svsdp_supervisor_step_advanced; advanced != state). */
+unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *params,
+                                        const svsdp_supervisor_state_t *state, const svsdp_supervisor_inputs_t *in,
+                                        svsdp_supervisor_state_t *advanced);
+
 /* Apply a request (an svsdp_request_t value; target only for MOVE) against
  * the current state, the inputs' stale bits and `present` (the conditions
  * svsdp_supervisor_check reported this cycle). Returns the refusal code
@@ -224,6 +231,15 @@ svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *params
  * cycle; `present` as above. Returns the state after the cycle. */
 svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *params, svsdp_supervisor_state_t *state,
                                     const svsdp_supervisor_inputs_t *in, unsigned present);
+
+/* svsdp_supervisor_step with the monitors from this cycle's
+ * svsdp_supervisor_check_advance (same inputs) instead of advanced again:
+ * the same result, at half the monitors' cost, provided the state is still
+ * the one that check saw (no request accepted in between). */
+svsdp_state_t svsdp_supervisor_step_advanced(const svsdp_supervisor_params_t *params,
+                                             svsdp_supervisor_state_t *state,
+                                             const svsdp_supervisor_state_t *advanced,
+                                             const svsdp_supervisor_inputs_t *in, unsigned present);
 
 /* The stop category of the faults in `faults` (the strongest: the lowest). */
 svsdp_stop_category_t svsdp_supervisor_reaction(const svsdp_supervisor_params_t *params, unsigned faults);
