@@ -285,10 +285,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.pump_velocity_mps =
         (k_a * in->wm_radps - leak_a * (in->pA_Pa - p->tank_pressure_Pa) - s->last_q_av_ref_m3ps) / dec->area_a_m2;
     sup.compression_velocity_mps = SVSDP_R(0.0);
+    /* W2 at the measurement: for the compression here and the control below */
+    svsdp_w2_t g;
+    svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
     if (s->supervisor.have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
-        svsdp_w2_t ga;
-        svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &ga);
-        sup.compression_velocity_mps = ga.volume_a_m3 / p->motion.bulk_modulus_Pa *
+        sup.compression_velocity_mps = g.volume_a_m3 / p->motion.bulk_modulus_Pa *
                                        (in->pA_Pa - s->supervisor.last_pA_Pa) / in->dt_s / dec->area_a_m2;
     }
     sup.following_error_m = s->last_x_ref_m - in->x_m;
@@ -313,9 +314,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     /* a STOP 1 or STOP 2 reaction decelerates under control: only the
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
-    svsdp_w2_t g;
-    svsdp_decoupler_w2(dec, measured_ok ? in->x_m : s->hold_x_m, measured_ok ? in->pA_Pa : SVSDP_R(0.0),
-                       measured_ok ? in->pB_Pa : SVSDP_R(0.0), &g);
+    if (!measured_ok) {
+        svsdp_decoupler_w2(dec, s->hold_x_m, SVSDP_R(0.0), SVSDP_R(0.0), &g);
+    }
     out->pL_Pa = g.pL_Pa;
     out->pH_Pa = g.pH_Pa;
     out->h = g.h;
