@@ -40,8 +40,11 @@ void svsdp_decoupler_w2(const svsdp_decoupler_params_t *p, svsdp_real x_m, svsdp
 }
 
 int svsdp_w2_finite(const svsdp_w2_t *g) {
-    return svsdp_finite(g->x_m) && svsdp_finite(g->volume_a_m3) && svsdp_finite(g->volume_b_m3) &&
-           svsdp_finite(g->alpha) && svsdp_finite(g->h) && svsdp_finite(g->pL_Pa) && svsdp_finite(g->pH_Pa);
+    /* v - v is 0 for a finite v and NaN for inf or NaN: one test for all
+     * seven fields instead of seven branches */
+    const svsdp_real z = (g->x_m - g->x_m) + (g->volume_a_m3 - g->volume_a_m3) + (g->volume_b_m3 - g->volume_b_m3) +
+                         (g->alpha - g->alpha) + (g->h - g->h) + (g->pL_Pa - g->pL_Pa) + (g->pH_Pa - g->pH_Pa);
+    return z == SVSDP_R(0.0);
 }
 
 void svsdp_scm_init(svsdp_scm_state_t *state) { state->direction = 1; }

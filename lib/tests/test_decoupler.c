@@ -2,6 +2,9 @@
  * against the equations of docs/control.md "Decoupling" evaluated
  * independently in double precision, with the bench geometry and pumps
  * (configs/plant.yaml). */
+#include <float.h>
+#include <string.h>
+
 #include "check.h"
 #include "svsdp/decoupler.h"
 
@@ -383,6 +386,27 @@ static void scm_switches_just_outside_the_band(void **unused) {
 
 /* ---- parameter check --------------------------------------------------- */
 
+/* svsdp_w2_finite: 0 for NaN, +inf or -inf in any one field, 1 for finite
+ * values up to the largest and for -0. */
+static void w2_finite_tells_every_non_finite_field(void **unused) {
+    (void)unused;
+    const svsdp_real huge = sizeof(svsdp_real) == sizeof(float) ? (svsdp_real)FLT_MAX : (svsdp_real)DBL_MAX;
+    svsdp_w2_t ok = {SVSDP_R(0.3), huge, -huge, SVSDP_R(0.69), SVSDP_R(-0.0), SVSDP_R(1e5), SVSDP_R(-2e5)};
+    assert_int_equal(svsdp_w2_finite(&ok), 1);
+    const svsdp_real bad[] = {(svsdp_real)NAN, (svsdp_real)INFINITY, -(svsdp_real)INFINITY};
+    const size_t field[] = {offsetof(svsdp_w2_t, x_m),   offsetof(svsdp_w2_t, volume_a_m3),
+                            offsetof(svsdp_w2_t, volume_b_m3), offsetof(svsdp_w2_t, alpha),
+                            offsetof(svsdp_w2_t, h),     offsetof(svsdp_w2_t, pL_Pa),
+                            offsetof(svsdp_w2_t, pH_Pa)};
+    for (size_t i = 0; i < sizeof field / sizeof field[0]; ++i) {
+        for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+            svsdp_w2_t g = ok;
+            memcpy((char *)&g + field[i], &bad[k], sizeof bad[k]);
+            assert_int_equal(svsdp_w2_finite(&g), 0);
+        }
+    }
+}
+
 static void check_accepts_the_bench(void **unused) {
     (void)unused;
     const svsdp_decoupler_params_t p = bench();
@@ -471,6 +495,7 @@ int main(void) {
         cmocka_unit_test(scm_keeps_the_direction_inside_the_band),
         cmocka_unit_test(scm_switches_on_a_large_speed),
         cmocka_unit_test(scm_switches_just_outside_the_band),
+        cmocka_unit_test(w2_finite_tells_every_non_finite_field),
         cmocka_unit_test(check_accepts_the_bench),
         cmocka_unit_test(check_rejects_non_finite_values),
         cmocka_unit_test(check_rejects_bad_geometry),
