@@ -302,8 +302,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     if (!svsdp_finite(sup.following_error_m)) {
         sup.following_error_m = SVSDP_R(0.0);
     }
-    svsdp_supervisor_state_t advanced; /* the monitors with this cycle's sample, for the supervisor's step */
-    unsigned present = svsdp_supervisor_check_advance(&p->supervisor, &s->supervisor, &sup, &advanced);
+    /* the monitors with this cycle's sample, for the supervisor's step: in
+     * place unless a request is to be applied in between */
+    svsdp_supervisor_state_t copy;
+    svsdp_supervisor_state_t *advanced = in->request == SVSDP_REQUEST_NONE ? &s->supervisor : &copy;
+    unsigned present = svsdp_supervisor_check_advance(&p->supervisor, &s->supervisor, &sup, advanced);
     out->refusal = (int32_t)handle_request(p, s, in, present);
     /* no request took effect: the supervisor's state is still the one its check advanced */
     const int as_checked = in->request == SVSDP_REQUEST_NONE || out->refusal != (int32_t)SVSDP_REFUSAL_NONE;
@@ -432,7 +435,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
     if (as_checked) {
-        svsdp_supervisor_step_advanced(&p->supervisor, &s->supervisor, &advanced, &sup, present);
+        svsdp_supervisor_step_advanced(&p->supervisor, &s->supervisor, advanced, &sup, present);
     } else {
         svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
     }

@@ -214,7 +214,9 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
 
 unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *p, const svsdp_supervisor_state_t *s,
                                         const svsdp_supervisor_inputs_t *in, svsdp_supervisor_state_t *advanced) {
-    *advanced = *s;
+    if (advanced != s) {
+        *advanced = *s;
+    }
     unsigned f = in->external_faults | in->control_faults;
     if (in->stale != 0u) {
         f |= SVSDP_FAULT_STALE_INPUT;
@@ -226,7 +228,6 @@ unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *p, cons
     if (!finite_all(meas, 4)) {
         return f | SVSDP_FAULT_SENSOR_INVALID;
     }
-    f |= advance_monitors(p, advanced, in);
     if (in->x_m < p->x_min_m || in->x_m > p->x_max_m) {
         f |= SVSDP_FAULT_POSITION_RANGE;
     }
@@ -256,7 +257,8 @@ unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *p, cons
     if (s->state == SVSDP_STATE_PRESSURIZING && s->time_in_state_s > p->pressurize_timeout_s) {
         f |= SVSDP_FAULT_PRESSURIZE_TIMEOUT;
     }
-    return f;
+    /* last: s is read above before the monitors change it (advanced may be s) */
+    return f | advance_monitors(p, advanced, in);
 }
 
 static void enter(svsdp_supervisor_state_t *s, int32_t next) {
@@ -417,7 +419,9 @@ static svsdp_state_t step(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
                           unsigned present) {
     const svsdp_real meas[] = {in->x_m, in->pA_Pa, in->pB_Pa, in->wm_radps};
     if (advanced != NULL) {
-        *s = *advanced;
+        if (advanced != s) {
+            *s = *advanced;
+        }
     } else if (finite_all(meas, 4)) {
         (void)advance_monitors(p, s, in);
     }

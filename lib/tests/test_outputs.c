@@ -75,19 +75,23 @@ static void check_same(const char *what, const char *fcase, const svsdp_field_t 
     }
 }
 
-/* The supervisor's cycle both ways: check + step, and check_advance +
- * step_advanced (the monitors advanced once); fails unless the conditions
- * and the states after them are the same. Leaves the first way's in *s. */
-static unsigned supervisor_cycle_both_ways(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+/* The supervisor's cycle three ways: check + step, check_advance +
+ * step_advanced (the monitors advanced once) with a copy and in place;
+ * fails unless the conditions and the states after them are the same.
+ * Leaves the first way's in *s. */
+static unsigned supervisor_cycle_three_ways(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
                                            const svsdp_supervisor_inputs_t *in, const char *fcase) {
     static const svsdp_field_t fstate[] = SVSDP_FIELDS_svsdp_supervisor_state_t;
-    svsdp_supervisor_state_t once = *s, advanced;
+    svsdp_supervisor_state_t once = *s, in_place = *s, advanced;
     const unsigned present = svsdp_supervisor_check(p, s, in);
     assert_int_equal(svsdp_supervisor_check_advance(p, &once, in, &advanced), present);
+    assert_int_equal(svsdp_supervisor_check_advance(p, &in_place, in, &in_place), present);
     const svsdp_state_t next = svsdp_supervisor_step(p, s, in, present);
     assert_int_equal(svsdp_supervisor_step_advanced(p, &once, &advanced, in, present), next);
+    assert_int_equal(svsdp_supervisor_step_advanced(p, &in_place, &in_place, in, present), next);
     assert_int_equal(next, s->state);
     check_same("svsdp_supervisor_step_advanced", fcase, fstate, s, &once);
+    check_same("svsdp_supervisor_step_advanced in place", fcase, fstate, s, &in_place);
     return present;
 }
 
@@ -691,7 +695,7 @@ static void supervisor_on_nan(void **unused) {
     }
     {
         /* a move's worth of samples through the monitors (drive, speed
-         * model, cross-check windows, stuck sensors), both ways */
+         * model, cross-check windows, stuck sensors), three ways */
         svsdp_supervisor_state_t sg = s;
         svsdp_supervisor_inputs_t in = good;
         for (int k = 0; k < 400; ++k) {
@@ -702,7 +706,7 @@ static void supervisor_on_nan(void **unused) {
             in.x_m += in.pump_velocity_mps * in.dt_s;
             in.pA_Pa += (k % 7 == 0) ? SVSDP_R(0.0) : SVSDP_R(100.0);
             in.held = (k % 50 == 49) ? (unsigned)SVSDP_STALE_POSITION : 0u;
-            (void)supervisor_cycle_both_ways(&cp.supervisor, &sg, &in, "a move");
+            (void)supervisor_cycle_three_ways(&cp.supervisor, &sg, &in, "a move");
         }
     }
     char fcase[80];
@@ -713,7 +717,7 @@ static void supervisor_on_nan(void **unused) {
             break;
         }
         svsdp_supervisor_state_t sa = s;
-        const unsigned present = supervisor_cycle_both_ways(&cp.supervisor, &sa, &in, fcase);
+        const unsigned present = supervisor_cycle_three_ways(&cp.supervisor, &sa, &in, fcase);
         expect(svsdp_supervisor_request(&cp.supervisor, &sa, SVSDP_REQUEST_NONE, NAN, 0u, present),
                SVSDP_REFUSAL_NONE);
         /* no NaN enters the state; a NaN measurement is a fault with STOP 0 */

@@ -211,7 +211,9 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *params, const s
 
 /* svsdp_supervisor_check that also writes to *advanced the state with this
  * cycle's sample in the monitors, which svsdp_supervisor_step would compute
- * again (for svsdp_supervisor_step_advanced; advanced != state). */
+ * again (for svsdp_supervisor_step_advanced). advanced may be state itself
+ * (the monitors advance in place, no copy) when no request is to be applied
+ * before the step. */
 unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *params,
                                         const svsdp_supervisor_state_t *state, const svsdp_supervisor_inputs_t *in,
                                         svsdp_supervisor_state_t *advanced);
