@@ -201,15 +201,22 @@ static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t
     *ql_lo = -k * (p->pressure_limit_Pa - pB_Pa);
 }
 
-void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
-                                svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
-                                svsdp_real *qh_max_m3ps) {
-    const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
+/* The lower bound of QH that keeps both valve flows within the capacity
+ * margin, for the feasibility bound qh_max. */
+static svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
+                            svsdp_real pA_Pa, svsdp_real pB_Pa) {
     const svsdp_real ah = g->alpha + g->h;
     const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pA_Pa);
     const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pB_Pa);
     /* QAV = alpha/(alpha+H)^2 (qh_max - QH) <= cap_a and QBV = H QAV <= cap_b */
-    *qh_min_m3ps = qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
+    return qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
+}
+
+void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
+                                svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
+                                svsdp_real *qh_max_m3ps) {
+    const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
+    *qh_min_m3ps = qh_min_at(p, g, qh_max, pA_Pa, pB_Pa);
     *qh_max_m3ps = qh_max;
 }
 
@@ -379,9 +386,13 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 limited = -1;
             }
 
-            /* level: QH within the feasibility bound and the valve capacity */
-            svsdp_real qh_min, qh_max;
-            svsdp_controller_qh_bounds(p, &s->scm, &g, ql, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
+            /* level: QH within the feasibility bound and the valve capacity
+             * (svsdp_controller_qh_bounds, with W1 evaluated once: the SCM,
+             * the speed and qh_max now, the valve flows for the QH below) */
+            svsdp_w1_t w1;
+            svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            const svsdp_real qh_max = isnan(w1.qh_max_m3ps) ? SVSDP_R(0.0) : w1.qh_max_m3ps; /* svsdp_w1_qh_max */
+            const svsdp_real qh_min = qh_min_at(p, &g, qh_max, in->pA_Pa, in->pB_Pa);
             /* pressurizing strokes swing pL by twice the force they need
              * (friction at their speed, the mass at the acceleration limit):
              * the level keeps both chambers up on either stroke, not on this
@@ -400,8 +411,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
 
             /* W1, the speed limit and the valve inversion */
-            svsdp_w1_t w1;
-            svsdp_decoupler_w1(dec, &s->scm, &g, ql, lout.qh_m3ps, &w1);
+            svsdp_w1_with_qh(&g, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
             out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
             out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);

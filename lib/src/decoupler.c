@@ -85,13 +85,28 @@ svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *p, svsdp_scm_state_t 
     return svsdp_fmax((g->alpha + g->h) * delta * wm, SVSDP_R(0.0));
 }
 
+/* no flags to raise: NaN outputs, which the callers check (svsdp/decoupler.h) */
+static void w1_invalid(svsdp_w1_t *out) {
+    const svsdp_real nan = (svsdp_real)NAN;
+    out->wm_radps = out->q_av_m3ps = out->q_bv_m3ps = nan;
+    out->lambda_m3prad = out->delta_m3prad = out->qh_max_m3ps = nan;
+}
+
+void svsdp_w1_with_qh(const svsdp_w2_t *g, svsdp_real qh_m3ps, svsdp_w1_t *out) {
+    if (!svsdp_finite(qh_m3ps)) {
+        w1_invalid(out);
+        return;
+    }
+    /* eq. 20: QAV = alpha Delta/(H Lambda) QL - alpha/(alpha+H)^2 QH */
+    const svsdp_real ah = g->alpha + g->h;
+    out->q_av_m3ps = g->alpha / (ah * ah) * (out->qh_max_m3ps - qh_m3ps);
+    out->q_bv_m3ps = g->h * out->q_av_m3ps;
+}
+
 void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm,
                         const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real qh_m3ps, svsdp_w1_t *out) {
     if (!svsdp_w2_finite(g) || !svsdp_finite(ql_m3ps) || !svsdp_finite(qh_m3ps)) {
-        /* no flags to raise: NaN outputs, which the callers check (svsdp/decoupler.h) */
-        const svsdp_real nan = (svsdp_real)NAN;
-        out->wm_radps = out->q_av_m3ps = out->q_bv_m3ps = nan;
-        out->lambda_m3prad = out->delta_m3prad = out->qh_max_m3ps = nan;
+        w1_invalid(out);
         out->direction = scm->direction;
         return;
     }
@@ -104,7 +119,5 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *sc
     out->delta_m3prad = delta;
     out->wm_radps = ah / (g->h * lambda) * ql_m3ps;
     out->qh_max_m3ps = svsdp_fmax(ah * delta * out->wm_radps, SVSDP_R(0.0));
-    /* eq. 20: QAV = alpha Delta/(H Lambda) QL - alpha/(alpha+H)^2 QH */
-    out->q_av_m3ps = g->alpha / (ah * ah) * (out->qh_max_m3ps - qh_m3ps);
-    out->q_bv_m3ps = g->h * out->q_av_m3ps;
+    svsdp_w1_with_qh(g, qh_m3ps, out);
 }

@@ -179,6 +179,43 @@ static void w1_inverts_the_forward_map_in_both_directions(void **unused) {
     }
 }
 
+/* svsdp_w1_with_qh turns a W1 at one QH into the W1 at another: the same
+ * fields as svsdp_decoupler_w1 at that QH (checked against eq. 20 above);
+ * a NaN QH makes every real field NaN and keeps the direction. */
+static void w1_with_qh_is_w1_at_that_qh(void **unused) {
+    (void)unused;
+    const svsdp_decoupler_params_t p = bench();
+    const double speeds[] = {250.0, 3.0, 0.2, -0.2, -3.0, -250.0}; /* rad/s, also inside the SCM band */
+    const double qh_fraction[] = {1.0, 0.5, 0.0, -0.7, -3.0};
+    for (int i = 0; i < N_POS; ++i) {
+        svsdp_w2_t g;
+        svsdp_decoupler_w2(&p, (svsdp_real)positions[i], SVSDP_R(40.0e5), SVSDP_R(30.0e5), &g);
+        const double h = h_ref(positions[i]);
+        for (int k = 0; k < 6; ++k) {
+            const int dir = speeds[k] > 0.0 ? 1 : -1;
+            const double ql = ql_for_speed(speeds[k], h, dir);
+            const double qh_max = (ALPHA_D + h) * delta_ref(dir) * speeds[k];
+            for (int m = 0; m < 5; ++m) {
+                const svsdp_real qh = (svsdp_real)(qh_fraction[m] * qh_max);
+                svsdp_scm_state_t scm_a = {-dir}, scm_b = {-dir};
+                svsdp_w1_t a, b;
+                svsdp_decoupler_w1(&p, &scm_a, &g, (svsdp_real)ql, qh, &a);
+                svsdp_decoupler_w1(&p, &scm_b, &g, (svsdp_real)ql, SVSDP_R(0.0), &b);
+                svsdp_w1_with_qh(&g, qh, &b);
+                assert_int_equal(b.direction, a.direction);
+                assert_int_equal(scm_b.direction, scm_a.direction);
+                assert_true(b.wm_radps == a.wm_radps && b.lambda_m3prad == a.lambda_m3prad &&
+                            b.delta_m3prad == a.delta_m3prad && b.qh_max_m3ps == a.qh_max_m3ps);
+                assert_true(b.q_av_m3ps == a.q_av_m3ps && b.q_bv_m3ps == a.q_bv_m3ps);
+                svsdp_w1_with_qh(&g, (svsdp_real)NAN, &b);
+                assert_int_equal(b.direction, a.direction);
+                assert_true(isnan(b.wm_radps) && isnan(b.q_av_m3ps) && isnan(b.q_bv_m3ps) && isnan(b.lambda_m3prad) &&
+                            isnan(b.delta_m3prad) && isnan(b.qh_max_m3ps));
+            }
+        }
+    }
+}
+
 static void w1_at_standstill_asks_for_no_speed_and_no_surplus(void **unused) {
     (void)unused;
     const svsdp_decoupler_params_t p = bench();
@@ -489,6 +526,7 @@ int main(void) {
         cmocka_unit_test(w2_follows_the_formulas_over_the_stroke),
         cmocka_unit_test(w2_clamps_the_position_into_the_stroke),
         cmocka_unit_test(w1_inverts_the_forward_map_in_both_directions),
+        cmocka_unit_test(w1_with_qh_is_w1_at_that_qh),
         cmocka_unit_test(w1_at_standstill_asks_for_no_speed_and_no_surplus),
         cmocka_unit_test(feasibility_bound_is_nonnegative_and_keeps_valve_flows_nonnegative),
         cmocka_unit_test(feasibility_bound_is_nonnegative_inside_the_hysteresis_band),

@@ -90,6 +90,12 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *params, svsdp_scm_state_
                         const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real qh_m3ps,
                         svsdp_w1_t *out);
 
+/* W1 for another level flow: out, from svsdp_decoupler_w1 of g and some
+ * load flow, becomes what that call gives with qh_m3ps (the valve flows of
+ * eq. 20 recomputed; the SCM, the coefficients and the speed not again). A
+ * non-finite qh_m3ps makes every real field NaN, as there. */
+void svsdp_w1_with_qh(const svsdp_w2_t *g, svsdp_real qh_m3ps, svsdp_w1_t *out);
+
 /* The feasibility bound QH <= (alpha + H) Delta wm of eq. 21 for load flow
  * ql, with the direction the SCM would choose (the SCM state is updated);
  * never below 0 (inside the SCM band wm may have the other sign than the
