@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "minmax.h"
 
 
 /* The trajectory and its reference at rest at x. */
@@ -200,15 +201,22 @@ static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t
     *ql_lo = -k * (p->pressure_limit_Pa - pB_Pa);
 }
 
-void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
-                                svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
-                                svsdp_real *qh_max_m3ps) {
-    const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
+/* The lower bound of QH that keeps both valve flows within the capacity
+ * margin, for the feasibility bound qh_max. */
+static svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
+                            svsdp_real pA_Pa, svsdp_real pB_Pa) {
     const svsdp_real ah = g->alpha + g->h;
     const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pA_Pa);
     const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pB_Pa);
     /* QAV = alpha/(alpha+H)^2 (qh_max - QH) <= cap_a and QBV = H QAV <= cap_b */
-    *qh_min_m3ps = qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
+    return qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
+}
+
+void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
+                                svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
+                                svsdp_real *qh_max_m3ps) {
+    const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
+    *qh_min_m3ps = qh_min_at(p, g, qh_max, pA_Pa, pB_Pa);
     *qh_max_m3ps = qh_max;
 }
 
@@ -284,10 +292,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.pump_velocity_mps =
         (k_a * in->wm_radps - leak_a * (in->pA_Pa - p->tank_pressure_Pa) - s->last_q_av_ref_m3ps) / dec->area_a_m2;
     sup.compression_velocity_mps = SVSDP_R(0.0);
+    /* W2 at the measurement: for the compression here and the control below */
+    svsdp_w2_t g;
+    svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
     if (s->supervisor.have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
-        svsdp_w2_t ga;
-        svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &ga);
-        sup.compression_velocity_mps = ga.volume_a_m3 / p->motion.bulk_modulus_Pa *
+        sup.compression_velocity_mps = g.volume_a_m3 / p->motion.bulk_modulus_Pa *
                                        (in->pA_Pa - s->supervisor.last_pA_Pa) / in->dt_s / dec->area_a_m2;
     }
     sup.following_error_m = s->last_x_ref_m - in->x_m;
@@ -300,8 +309,14 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     if (!svsdp_finite(sup.following_error_m)) {
         sup.following_error_m = SVSDP_R(0.0);
     }
-    unsigned present = svsdp_supervisor_check(&p->supervisor, &s->supervisor, &sup);
+    /* the monitors with this cycle's sample, for the supervisor's step: in
+     * place unless a request is to be applied in between */
+    svsdp_supervisor_state_t copy;
+    svsdp_supervisor_state_t *advanced = in->request == SVSDP_REQUEST_NONE ? &s->supervisor : &copy;
+    unsigned present = svsdp_supervisor_check_advance(&p->supervisor, &s->supervisor, &sup, advanced);
     out->refusal = (int32_t)handle_request(p, s, in, present);
+    /* no request took effect: the supervisor's state is still the one its check advanced */
+    const int as_checked = in->request == SVSDP_REQUEST_NONE || out->refusal != (int32_t)SVSDP_REFUSAL_NONE;
     plan_stop(p, s);
 
     const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
@@ -309,9 +324,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     /* a STOP 1 or STOP 2 reaction decelerates under control: only the
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
-    svsdp_w2_t g;
-    svsdp_decoupler_w2(dec, measured_ok ? in->x_m : s->hold_x_m, measured_ok ? in->pA_Pa : SVSDP_R(0.0),
-                       measured_ok ? in->pB_Pa : SVSDP_R(0.0), &g);
+    if (!measured_ok) {
+        svsdp_decoupler_w2(dec, s->hold_x_m, SVSDP_R(0.0), SVSDP_R(0.0), &g);
+    }
     out->pL_Pa = g.pL_Pa;
     out->pH_Pa = g.pH_Pa;
     out->h = g.h;
@@ -371,9 +386,13 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 limited = -1;
             }
 
-            /* level: QH within the feasibility bound and the valve capacity */
-            svsdp_real qh_min, qh_max;
-            svsdp_controller_qh_bounds(p, &s->scm, &g, ql, in->pA_Pa, in->pB_Pa, &qh_min, &qh_max);
+            /* level: QH within the feasibility bound and the valve capacity
+             * (svsdp_controller_qh_bounds, with W1 evaluated once: the SCM,
+             * the speed and qh_max now, the valve flows for the QH below) */
+            svsdp_w1_t w1;
+            svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            const svsdp_real qh_max = isnan(w1.qh_max_m3ps) ? SVSDP_R(0.0) : w1.qh_max_m3ps; /* svsdp_w1_qh_max */
+            const svsdp_real qh_min = qh_min_at(p, &g, qh_max, in->pA_Pa, in->pB_Pa);
             /* pressurizing strokes swing pL by twice the force they need
              * (friction at their speed, the mass at the acceleration limit):
              * the level keeps both chambers up on either stroke, not on this
@@ -392,8 +411,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
 
             /* W1, the speed limit and the valve inversion */
-            svsdp_w1_t w1;
-            svsdp_decoupler_w1(dec, &s->scm, &g, ql, lout.qh_m3ps, &w1);
+            svsdp_w1_with_qh(&g, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
             out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
             out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
@@ -426,7 +444,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     s->pressure_limited = limited;
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
-    svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    if (as_checked) {
+        svsdp_supervisor_step_advanced(&p->supervisor, &s->supervisor, advanced, &sup, present);
+    } else {
+        svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    }
     plan_stop(p, s); /* a fault reaction's stop starts with the next cycle */
     if (was_pressurizing && s->supervisor.state == SVSDP_STATE_READY) {
         /* hold where the pressurizing motion left the piston: no step in the error */

@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
 
 int svsdp_decoupler_check(const svsdp_decoupler_params_t *p) {
@@ -38,8 +40,11 @@ void svsdp_decoupler_w2(const svsdp_decoupler_params_t *p, svsdp_real x_m, svsdp
 }
 
 int svsdp_w2_finite(const svsdp_w2_t *g) {
-    return svsdp_finite(g->x_m) && svsdp_finite(g->volume_a_m3) && svsdp_finite(g->volume_b_m3) &&
-           svsdp_finite(g->alpha) && svsdp_finite(g->h) && svsdp_finite(g->pL_Pa) && svsdp_finite(g->pH_Pa);
+    /* v - v is 0 for a finite v and NaN for inf or NaN: one test for all
+     * seven fields instead of seven branches */
+    const svsdp_real z = (g->x_m - g->x_m) + (g->volume_a_m3 - g->volume_a_m3) + (g->volume_b_m3 - g->volume_b_m3) +
+                         (g->alpha - g->alpha) + (g->h - g->h) + (g->pL_Pa - g->pL_Pa) + (g->pH_Pa - g->pH_Pa);
+    return z == SVSDP_R(0.0);
 }
 
 void svsdp_scm_init(svsdp_scm_state_t *state) { state->direction = 1; }
@@ -80,13 +85,28 @@ svsdp_real svsdp_w1_qh_max(const svsdp_decoupler_params_t *p, svsdp_scm_state_t 
     return svsdp_fmax((g->alpha + g->h) * delta * wm, SVSDP_R(0.0));
 }
 
+/* no flags to raise: NaN outputs, which the callers check (svsdp/decoupler.h) */
+static void w1_invalid(svsdp_w1_t *out) {
+    const svsdp_real nan = (svsdp_real)NAN;
+    out->wm_radps = out->q_av_m3ps = out->q_bv_m3ps = nan;
+    out->lambda_m3prad = out->delta_m3prad = out->qh_max_m3ps = nan;
+}
+
+void svsdp_w1_with_qh(const svsdp_w2_t *g, svsdp_real qh_m3ps, svsdp_w1_t *out) {
+    if (!svsdp_finite(qh_m3ps)) {
+        w1_invalid(out);
+        return;
+    }
+    /* eq. 20: QAV = alpha Delta/(H Lambda) QL - alpha/(alpha+H)^2 QH */
+    const svsdp_real ah = g->alpha + g->h;
+    out->q_av_m3ps = g->alpha / (ah * ah) * (out->qh_max_m3ps - qh_m3ps);
+    out->q_bv_m3ps = g->h * out->q_av_m3ps;
+}
+
 void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm,
                         const svsdp_w2_t *g, svsdp_real ql_m3ps, svsdp_real qh_m3ps, svsdp_w1_t *out) {
     if (!svsdp_w2_finite(g) || !svsdp_finite(ql_m3ps) || !svsdp_finite(qh_m3ps)) {
-        /* no flags to raise: NaN outputs, which the callers check (svsdp/decoupler.h) */
-        const svsdp_real nan = (svsdp_real)NAN;
-        out->wm_radps = out->q_av_m3ps = out->q_bv_m3ps = nan;
-        out->lambda_m3prad = out->delta_m3prad = out->qh_max_m3ps = nan;
+        w1_invalid(out);
         out->direction = scm->direction;
         return;
     }
@@ -99,7 +119,5 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *sc
     out->delta_m3prad = delta;
     out->wm_radps = ah / (g->h * lambda) * ql_m3ps;
     out->qh_max_m3ps = svsdp_fmax(ah * delta * out->wm_radps, SVSDP_R(0.0));
-    /* eq. 20: QAV = alpha Delta/(H Lambda) QL - alpha/(alpha+H)^2 QH */
-    out->q_av_m3ps = g->alpha / (ah * ah) * (out->qh_max_m3ps - qh_m3ps);
-    out->q_bv_m3ps = g->h * out->q_av_m3ps;
+    svsdp_w1_with_qh(g, qh_m3ps, out);
 }

@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "minmax.h"
+
 /* C99 static assertion: the number in the header is the set it names */
 typedef char svsdp_stop0_only_is_the_named_set
     [(SVSDP_FAULTS_STOP0_ONLY ==
@@ -206,6 +208,15 @@ static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_super
 
 unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_supervisor_state_t *s,
                                 const svsdp_supervisor_inputs_t *in) {
+    svsdp_supervisor_state_t advanced;
+    return svsdp_supervisor_check_advance(p, s, in, &advanced);
+}
+
+unsigned svsdp_supervisor_check_advance(const svsdp_supervisor_params_t *p, const svsdp_supervisor_state_t *s,
+                                        const svsdp_supervisor_inputs_t *in, svsdp_supervisor_state_t *advanced) {
+    if (advanced != s) {
+        *advanced = *s;
+    }
     unsigned f = in->external_faults | in->control_faults;
     if (in->stale != 0u) {
         f |= SVSDP_FAULT_STALE_INPUT;
@@ -217,8 +228,6 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
     if (!finite_all(meas, 4)) {
         return f | SVSDP_FAULT_SENSOR_INVALID;
     }
-    svsdp_supervisor_state_t copy = *s;
-    f |= advance_monitors(p, &copy, in);
     if (in->x_m < p->x_min_m || in->x_m > p->x_max_m) {
         f |= SVSDP_FAULT_POSITION_RANGE;
     }
@@ -248,7 +257,8 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
     if (s->state == SVSDP_STATE_PRESSURIZING && s->time_in_state_s > p->pressurize_timeout_s) {
         f |= SVSDP_FAULT_PRESSURIZE_TIMEOUT;
     }
-    return f;
+    /* last: s is read above before the monitors change it (advanced may be s) */
+    return f | advance_monitors(p, advanced, in);
 }
 
 static void enter(svsdp_supervisor_state_t *s, int32_t next) {
@@ -402,10 +412,17 @@ static void react(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *
     }
 }
 
-svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
-                                    const svsdp_supervisor_inputs_t *in, unsigned present) {
+/* The step; with `advanced` (the check's, the state unchanged since) the
+ * monitors are taken from it instead of advanced again. */
+static svsdp_state_t step(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                          const svsdp_supervisor_state_t *advanced, const svsdp_supervisor_inputs_t *in,
+                          unsigned present) {
     const svsdp_real meas[] = {in->x_m, in->pA_Pa, in->pB_Pa, in->wm_radps};
-    if (finite_all(meas, 4)) {
+    if (advanced != NULL) {
+        if (advanced != s) {
+            *s = *advanced;
+        }
+    } else if (finite_all(meas, 4)) {
         (void)advance_monitors(p, s, in);
     }
     if (s->state != SVSDP_STATE_DISABLED && present != 0u) {
@@ -448,6 +465,17 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
         s->have_last = in->stale == 0u;
     }
     return (svsdp_state_t)s->state;
+}
+
+svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                    const svsdp_supervisor_inputs_t *in, unsigned present) {
+    return step(p, s, NULL, in, present);
+}
+
+svsdp_state_t svsdp_supervisor_step_advanced(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                             const svsdp_supervisor_state_t *advanced,
+                                             const svsdp_supervisor_inputs_t *in, unsigned present) {
+    return step(p, s, advanced, in, present);
 }
 
 const char *svsdp_state_name(int state) {

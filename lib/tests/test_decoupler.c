@@ -2,6 +2,9 @@
  * against the equations of docs/control.md "Decoupling" evaluated
  * independently in double precision, with the bench geometry and pumps
  * (configs/plant.yaml). */
+#include <float.h>
+#include <string.h>
+
 #include "check.h"
 #include "svsdp/decoupler.h"
 
@@ -171,6 +174,43 @@ static void w1_inverts_the_forward_map_in_both_directions(void **unused) {
                 assert_close(qh_back, qh, RTOL * qh_scale);
                 /* Q0 = QAV - QBV/H = 0 */
                 assert_close((double)o.q_av_m3ps - (double)o.q_bv_m3ps / h, 0.0, RTOL * fabs((double)o.q_av_m3ps));
+            }
+        }
+    }
+}
+
+/* svsdp_w1_with_qh turns a W1 at one QH into the W1 at another: the same
+ * fields as svsdp_decoupler_w1 at that QH (checked against eq. 20 above);
+ * a NaN QH makes every real field NaN and keeps the direction. */
+static void w1_with_qh_is_w1_at_that_qh(void **unused) {
+    (void)unused;
+    const svsdp_decoupler_params_t p = bench();
+    const double speeds[] = {250.0, 3.0, 0.2, -0.2, -3.0, -250.0}; /* rad/s, also inside the SCM band */
+    const double qh_fraction[] = {1.0, 0.5, 0.0, -0.7, -3.0};
+    for (int i = 0; i < N_POS; ++i) {
+        svsdp_w2_t g;
+        svsdp_decoupler_w2(&p, (svsdp_real)positions[i], SVSDP_R(40.0e5), SVSDP_R(30.0e5), &g);
+        const double h = h_ref(positions[i]);
+        for (int k = 0; k < 6; ++k) {
+            const int dir = speeds[k] > 0.0 ? 1 : -1;
+            const double ql = ql_for_speed(speeds[k], h, dir);
+            const double qh_max = (ALPHA_D + h) * delta_ref(dir) * speeds[k];
+            for (int m = 0; m < 5; ++m) {
+                const svsdp_real qh = (svsdp_real)(qh_fraction[m] * qh_max);
+                svsdp_scm_state_t scm_a = {-dir}, scm_b = {-dir};
+                svsdp_w1_t a, b;
+                svsdp_decoupler_w1(&p, &scm_a, &g, (svsdp_real)ql, qh, &a);
+                svsdp_decoupler_w1(&p, &scm_b, &g, (svsdp_real)ql, SVSDP_R(0.0), &b);
+                svsdp_w1_with_qh(&g, qh, &b);
+                assert_int_equal(b.direction, a.direction);
+                assert_int_equal(scm_b.direction, scm_a.direction);
+                assert_true(b.wm_radps == a.wm_radps && b.lambda_m3prad == a.lambda_m3prad &&
+                            b.delta_m3prad == a.delta_m3prad && b.qh_max_m3ps == a.qh_max_m3ps);
+                assert_true(b.q_av_m3ps == a.q_av_m3ps && b.q_bv_m3ps == a.q_bv_m3ps);
+                svsdp_w1_with_qh(&g, (svsdp_real)NAN, &b);
+                assert_int_equal(b.direction, a.direction);
+                assert_true(isnan(b.wm_radps) && isnan(b.q_av_m3ps) && isnan(b.q_bv_m3ps) && isnan(b.lambda_m3prad) &&
+                            isnan(b.delta_m3prad) && isnan(b.qh_max_m3ps));
             }
         }
     }
@@ -383,6 +423,27 @@ static void scm_switches_just_outside_the_band(void **unused) {
 
 /* ---- parameter check --------------------------------------------------- */
 
+/* svsdp_w2_finite: 0 for NaN, +inf or -inf in any one field, 1 for finite
+ * values up to the largest and for -0. */
+static void w2_finite_tells_every_non_finite_field(void **unused) {
+    (void)unused;
+    const svsdp_real huge = sizeof(svsdp_real) == sizeof(float) ? (svsdp_real)FLT_MAX : (svsdp_real)DBL_MAX;
+    svsdp_w2_t ok = {SVSDP_R(0.3), huge, -huge, SVSDP_R(0.69), SVSDP_R(-0.0), SVSDP_R(1e5), SVSDP_R(-2e5)};
+    assert_int_equal(svsdp_w2_finite(&ok), 1);
+    const svsdp_real bad[] = {(svsdp_real)NAN, (svsdp_real)INFINITY, -(svsdp_real)INFINITY};
+    const size_t field[] = {offsetof(svsdp_w2_t, x_m),   offsetof(svsdp_w2_t, volume_a_m3),
+                            offsetof(svsdp_w2_t, volume_b_m3), offsetof(svsdp_w2_t, alpha),
+                            offsetof(svsdp_w2_t, h),     offsetof(svsdp_w2_t, pL_Pa),
+                            offsetof(svsdp_w2_t, pH_Pa)};
+    for (size_t i = 0; i < sizeof field / sizeof field[0]; ++i) {
+        for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+            svsdp_w2_t g = ok;
+            memcpy((char *)&g + field[i], &bad[k], sizeof bad[k]);
+            assert_int_equal(svsdp_w2_finite(&g), 0);
+        }
+    }
+}
+
 static void check_accepts_the_bench(void **unused) {
     (void)unused;
     const svsdp_decoupler_params_t p = bench();
@@ -465,12 +526,14 @@ int main(void) {
         cmocka_unit_test(w2_follows_the_formulas_over_the_stroke),
         cmocka_unit_test(w2_clamps_the_position_into_the_stroke),
         cmocka_unit_test(w1_inverts_the_forward_map_in_both_directions),
+        cmocka_unit_test(w1_with_qh_is_w1_at_that_qh),
         cmocka_unit_test(w1_at_standstill_asks_for_no_speed_and_no_surplus),
         cmocka_unit_test(feasibility_bound_is_nonnegative_and_keeps_valve_flows_nonnegative),
         cmocka_unit_test(feasibility_bound_is_nonnegative_inside_the_hysteresis_band),
         cmocka_unit_test(scm_keeps_the_direction_inside_the_band),
         cmocka_unit_test(scm_switches_on_a_large_speed),
         cmocka_unit_test(scm_switches_just_outside_the_band),
+        cmocka_unit_test(w2_finite_tells_every_non_finite_field),
         cmocka_unit_test(check_accepts_the_bench),
         cmocka_unit_test(check_rejects_non_finite_values),
         cmocka_unit_test(check_rejects_bad_geometry),
