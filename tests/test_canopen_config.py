@@ -98,6 +98,22 @@ def drive(d):
     return d["nodes"]["drive"]
 
 
+def test_pdo_mapping_and_transmission_types_are_loaded_with_their_defaults(configs):
+    def change(d):
+        d["nodes"]["position"]["pdo_mapping"] = "fixed"
+        d["nodes"]["io"].pop("pdo_mapping")                     # absent: write
+        d["nodes"]["io"]["rpdo"][0]["transmission_type"] = 255  # event-driven
+        d["nodes"]["drive"]["rpdo"][0]["transmission_type"] = 240
+        d["nodes"]["drive"]["tpdo"][0].pop("transmission_type")  # absent: 1
+    edit(configs / "canopen.yaml", change)
+    proc = check(configs)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = {line.split()[2]: line for line in proc.stdout.splitlines() if line.startswith("node ")}
+    assert "pdo_mapping write rpdo 0x201 48 bits type 240 tpdo 0x181 64 bits type 1" in lines["drive"]
+    assert "pdo_mapping fixed tpdo 0x182" in lines["position"]
+    assert "pdo_mapping write rpdo 0x203 32 bits type 255" in lines["io"]
+
+
 # Each case breaks canopen.yaml and returns words the one message must contain.
 def unknown_key(cfg):
     edit(cfg / "canopen.yaml", lambda d: d["bus"].update(sync_rate={"value": 1000, "unit": "Hz"}))
@@ -136,7 +152,42 @@ def cob_id_clash(cfg):
 
 def cob_id_outside_the_pdo_range(cfg):
     edit(cfg / "canopen.yaml", lambda d: drive(d)["rpdo"][0].update(cob_id=0x601))
-    return ["nodes.drive.rpdo[0].cob_id", "value 0x601", "expected a PDO COB-ID in [0x181, 0x57F]"]
+    return ["nodes.drive.rpdo[0].cob_id", "value 0x601 (the SDO request to node 1)",
+            "expected a PDO COB-ID in [0x181, 0x57F]"]
+
+
+def tpdo_cob_id_of_an_rpdo(cfg):
+    edit(cfg / "canopen.yaml", lambda d: d["nodes"]["io"]["tpdo"][0].update(cob_id=0x201))
+    return ["nodes.io.tpdo[0].cob_id", "value 0x201", "no other PDO", "nodes.drive.rpdo[0].cob_id is 0x201"]
+
+
+# CiA 301's pre-defined connection set outside the PDOs (node 1 of the shipped set where a node counts)
+RESERVED_COB_IDS = [(0x000, "the NMT command"), (0x080, "SYNC"), (0x081, "the EMCY of node 1"), (0x100, "TIME"),
+                    (0x581, "the SDO response of node 1"), (0x603, "the SDO request to node 3"),
+                    (0x701, "the heartbeat of node 1")]
+
+
+def reserved_cob_id(cob_id, use):
+    def case(cfg):
+        edit(cfg / "canopen.yaml", lambda d: d["nodes"]["io"]["rpdo"][0].update(cob_id=cob_id))
+        return ["nodes.io.rpdo[0].cob_id", f"value 0x{cob_id:X} ({use})", "expected a PDO COB-ID in [0x181, 0x57F]"]
+    case.__name__ = f"rpdo_cob_id_0x{cob_id:03X}"
+    return case
+
+
+def tpdo_not_every_sync(cfg):
+    edit(cfg / "canopen.yaml", lambda d: drive(d)["tpdo"][0].update(transmission_type=0))
+    return ["nodes.drive.tpdo[0].transmission_type", "value 0", "expected 1 for a TPDO"]
+
+
+def rpdo_reserved_transmission_type(cfg):
+    edit(cfg / "canopen.yaml", lambda d: d["nodes"]["io"]["rpdo"][0].update(transmission_type=250))
+    return ["nodes.io.rpdo[0].transmission_type", "value 250", "expected 0..240", "254, 255"]
+
+
+def unknown_pdo_mapping(cfg):
+    edit(cfg / "canopen.yaml", lambda d: d["nodes"]["position"].update(pdo_mapping="dynamic"))
+    return ["nodes.position.pdo_mapping", "value 'dynamic'", "expected one of write, fixed"]
 
 
 def map_over_64_bits(cfg):
@@ -215,7 +266,8 @@ def bus_load_at_a_low_bitrate(cfg):
 
 
 CASES = [unknown_key, missing_key, wrong_unit, duplicate_node_id, node_id_0, node_id_128, cob_id_clash,
-         cob_id_outside_the_pdo_range, map_over_64_bits, unknown_mapped_object, object_of_another_profile,
+         cob_id_outside_the_pdo_range, tpdo_cob_id_of_an_rpdo, *(reserved_cob_id(i, u) for i, u in RESERVED_COB_IDS),
+         tpdo_not_every_sync, rpdo_reserved_transmission_type, unknown_pdo_mapping, map_over_64_bits, unknown_mapped_object, object_of_another_profile,
          unconfigured_analog_channel, wrong_object_size, mapped_twice, missing_required_value,
          missing_valve_setpoint, heartbeat_consumer_not_above_producer, sync_period_0, zero_scaling,
          same_pressure_channel, bus_load_at_a_high_sync_rate, bus_load_at_a_low_bitrate]

@@ -9,7 +9,9 @@
  *
  * Checks beyond the ranges: node IDs distinct; heartbeat consumer time >
  * producer time; scalings non-zero; I/O channels distinct; per PDO: a
- * COB-ID in 0x181..0x57F used by no other PDO, 1..64 bits, every object one
+ * COB-ID in 0x181..0x57F (clear of NMT, SYNC, EMCY, TIME, SDO and heartbeat
+ * COB-IDs) used by no other PDO of either direction, the transmission type
+ * (TPDO 1, RPDO 0..240, 254, 255; default 1), 1..64 bits, every object one
  * of the driver's with its size, each process value mapped once; the
  * required process values all mapped; the bus load at most bus_load_max.
  */
@@ -97,11 +99,14 @@ static const cyaml_schema_value_t entry_schema = {CYAML_VALUE_MAPPING(CYAML_FLAG
 
 typedef struct {
     unsigned cob_id;
+    unsigned *transmission_type; /* optional: NULL -> RT_CO_TT_DEFAULT */
     entry_doc_t *map;
     unsigned map_count;
 } pdo_doc_t;
 static const cyaml_schema_field_t pdo_fields[] = {
     CYAML_FIELD_UINT("cob_id", CYAML_FLAG_DEFAULT, pdo_doc_t, cob_id),
+    CYAML_FIELD_UINT_PTR("transmission_type", CYAML_FLAG_POINTER | CYAML_FLAG_OPTIONAL, pdo_doc_t,
+                         transmission_type),
     CYAML_FIELD_SEQUENCE("map", CYAML_FLAG_POINTER, pdo_doc_t, map, &entry_schema, 0, CYAML_UNLIMITED),
     CYAML_FIELD_END};
 static const cyaml_schema_value_t pdo_schema = {CYAML_VALUE_MAPPING(CYAML_FLAG_DEFAULT, pdo_doc_t, pdo_fields)};
@@ -113,24 +118,30 @@ typedef struct {
 static const cyaml_schema_field_t bus_fields[] = {CANOPEN_BUS(FIELD) CYAML_FIELD_END};
 
 static const cyaml_strval_t mode_strings[] = {{"csv", RT_CO_MODE_CSV}, {"pv", RT_CO_MODE_PV}};
+/* optional per node: absent is 0, "write" */
+static const cyaml_strval_t pdo_mapping_strings[] = {{"write", RT_CO_PDO_MAPPING_WRITE},
+                                                     {"fixed", RT_CO_PDO_MAPPING_FIXED}};
+#define PDO_MAPPING(T) SVSDP_CFG_CHOICE(CYAML_FLAG_OPTIONAL, T, pdo_mapping, pdo_mapping_strings)
 typedef struct {
     CANOPEN_DRIVE(MEMBER)
     int mode_of_operation, mode_fallback;
+    int pdo_mapping;
     pdo_doc_t *rpdo, *tpdo;
     unsigned rpdo_count, tpdo_count;
 } drive_doc_t;
 static const cyaml_schema_field_t drive_fields[] = {
     CANOPEN_DRIVE(FIELD) SVSDP_CFG_CHOICE(CYAML_FLAG_DEFAULT, drive_doc_t, mode_of_operation, mode_strings),
-    SVSDP_CFG_CHOICE(CYAML_FLAG_DEFAULT, drive_doc_t, mode_fallback, mode_strings),
+    SVSDP_CFG_CHOICE(CYAML_FLAG_DEFAULT, drive_doc_t, mode_fallback, mode_strings), PDO_MAPPING(drive_doc_t),
     PDO_LIST(drive_doc_t, rpdo), PDO_LIST(drive_doc_t, tpdo), CYAML_FIELD_END};
 
 typedef struct {
     CANOPEN_POSITION(MEMBER)
+    int pdo_mapping;
     pdo_doc_t *tpdo;
     unsigned tpdo_count;
 } position_doc_t;
-static const cyaml_schema_field_t position_fields[] = {CANOPEN_POSITION(FIELD) PDO_LIST(position_doc_t, tpdo),
-                                                       CYAML_FIELD_END};
+static const cyaml_schema_field_t position_fields[] = {CANOPEN_POSITION(FIELD) PDO_MAPPING(position_doc_t),
+                                                       PDO_LIST(position_doc_t, tpdo), CYAML_FIELD_END};
 
 typedef struct {
     CANOPEN_PRESSURES(MEMBER)
@@ -146,13 +157,14 @@ typedef struct {
     CANOPEN_IO(MEMBER)
     pressures_doc_t *pressures;
     outputs_doc_t *valves, *pvlh;
+    int pdo_mapping;
     pdo_doc_t *rpdo, *tpdo;
     unsigned rpdo_count, tpdo_count;
 } io_doc_t;
 static const cyaml_schema_field_t io_fields[] = {
     CANOPEN_IO(FIELD) SVSDP_CFG_SECTION(CYAML_FLAG_DEFAULT, io_doc_t, pressures, pressures_fields),
     SVSDP_CFG_SECTION(CYAML_FLAG_DEFAULT, io_doc_t, valves, outputs_fields),
-    SVSDP_CFG_SECTION(CYAML_FLAG_OPTIONAL, io_doc_t, pvlh, outputs_fields),
+    SVSDP_CFG_SECTION(CYAML_FLAG_OPTIONAL, io_doc_t, pvlh, outputs_fields), PDO_MAPPING(io_doc_t),
     PDO_LIST(io_doc_t, rpdo), PDO_LIST(io_doc_t, tpdo), CYAML_FIELD_END};
 
 typedef struct {
@@ -259,6 +271,29 @@ static svsdp_cfg_text_t known_list(const known_t *k, size_t n) {
 }
 
 static const char *const node_names[RT_CO_NODES] = {"drive", "position", "io"};
+
+/* What CiA 301's pre-defined connection set uses a COB-ID outside the PDO
+ * range for (" (SYNC)", ...), or "" when nothing. */
+static svsdp_cfg_text_t reserved_use(unsigned id) {
+    svsdp_cfg_text_t t;
+    t.s[0] = '\0';
+    if (id == 0x000u) {
+        snprintf(t.s, sizeof t.s, " (the NMT command)");
+    } else if (id == 0x080u) {
+        snprintf(t.s, sizeof t.s, " (SYNC)");
+    } else if (id > 0x080u && id <= 0x0FFu) {
+        snprintf(t.s, sizeof t.s, " (the EMCY of node %u)", id - 0x080u);
+    } else if (id == 0x100u) {
+        snprintf(t.s, sizeof t.s, " (TIME)");
+    } else if (id > 0x580u && id <= 0x5FFu) {
+        snprintf(t.s, sizeof t.s, " (the SDO response of node %u)", id - 0x580u);
+    } else if (id > 0x600u && id <= 0x67Fu) {
+        snprintf(t.s, sizeof t.s, " (the SDO request to node %u)", id - 0x600u);
+    } else if (id > 0x700u && id <= 0x77Fu) {
+        snprintf(t.s, sizeof t.s, " (the heartbeat of node %u)", id - 0x700u);
+    }
+    return t;
+}
 static const int node_profiles[RT_CO_NODES] = {402, 406, 401};
 
 /* Where each process value is mapped (for "mapped twice" and the required check). */
@@ -294,10 +329,22 @@ static int load_pdos(const svsdp_cfg_reader_t *rd, rt_canopen_config_t *c, rt_co
         unsigned bits = 0;
         snprintf(key, sizeof key, "nodes.%s.%s[%u].cob_id", node_names[role], dir, p);
         if (d->cob_id < COB_ID_MIN || d->cob_id > COB_ID_MAX) {
-            return svsdp_cfg_fail(rd, key, "value 0x%X: expected a PDO COB-ID in [0x%X, 0x%X] (CiA 301: TPDO1..4 "
-                                  "0x181.., RPDO1..4 ..0x57F)", d->cob_id, COB_ID_MIN, COB_ID_MAX);
+            return svsdp_cfg_fail(rd, key, "value 0x%X%s: expected a PDO COB-ID in [0x%X, 0x%X] (CiA 301: "
+                                  "TPDO1..4 0x181.., RPDO1..4 ..0x57F; NMT, SYNC, EMCY, TIME, SDO and heartbeat "
+                                  "lie outside)", d->cob_id, reserved_use(d->cob_id).s, COB_ID_MIN, COB_ID_MAX);
         }
         pdo->cob_id = d->cob_id;
+        snprintf(key, sizeof key, "nodes.%s.%s[%u].transmission_type", node_names[role], dir, p);
+        const unsigned tt = d->transmission_type ? *d->transmission_type : RT_CO_TT_DEFAULT;
+        if (rx && !(tt <= 240u || tt == 254u || tt == 255u)) {
+            return svsdp_cfg_fail(rd, key, "value %u: expected 0..240 (synchronous: applied at the next SYNC) or "
+                                  "254, 255 (event-driven: applied on reception) for an RPDO (CiA 301)", tt);
+        }
+        if (!rx && tt != 1u) {
+            return svsdp_cfg_fail(rd, key, "value %u: expected 1 for a TPDO (synchronous, every SYNC: the driver's "
+                                  "input freshness and the bus load count every TPDO once per SYNC)", tt);
+        }
+        pdo->transmission_type = (uint8_t)tt;
         snprintf(key, sizeof key, "nodes.%s.%s[%u].map", node_names[role], dir, p);
         if (d->map_count == 0) {
             return svsdp_cfg_fail(rd, key, "no objects: expected 1 to %d objects of %s", RT_CO_MAP_ENTRIES_MAX,
@@ -551,6 +598,9 @@ static int from_doc(const svsdp_cfg_reader_t *rd, const canopen_doc_t *doc, doub
     }
     c->mode = (rt_co_mode_t)nodes->drive->mode_of_operation;
     c->mode_fallback = (rt_co_mode_t)nodes->drive->mode_fallback;
+    c->node[RT_CO_DRIVE].pdo_mapping = (rt_co_pdo_mapping_t)nodes->drive->pdo_mapping;
+    c->node[RT_CO_POSITION].pdo_mapping = (rt_co_pdo_mapping_t)nodes->position->pdo_mapping;
+    c->node[RT_CO_IO].pdo_mapping = (rt_co_pdo_mapping_t)nodes->io->pdo_mapping;
     if (check_nodes(rd, c) != 0 || check_scalings(rd, c) != 0 ||
         load_pdos(rd, c, RT_CO_DRIVE, 1, nodes->drive->rpdo, nodes->drive->rpdo_count, &mapped) != 0 ||
         load_pdos(rd, c, RT_CO_DRIVE, 0, nodes->drive->tpdo, nodes->drive->tpdo_count, &mapped) != 0 ||

@@ -22,6 +22,14 @@
 #define RT_CO_PDOS_MAX 4         /* per node and direction (CiA 301's default PDO count) */
 #define RT_CO_MAP_ENTRIES_MAX 8  /* per PDO (64 bits of at least 8 each) */
 
+/* How the start-up treats a node's PDO mapping (nodes.NAME.pdo_mapping):
+ * write it over SDO (CiA 301's sequence; a refused mapping write falls back
+ * to the read-back), or only read it back, its map being fixed. Either way
+ * the mapping read back must equal the configured one. */
+typedef enum { RT_CO_PDO_MAPPING_WRITE = 0, RT_CO_PDO_MAPPING_FIXED = 1 } rt_co_pdo_mapping_t;
+
+#define RT_CO_TT_DEFAULT 1u      /* transmission type when a PDO gives none: synchronous, every SYNC */
+
 /* The CiA 402 modes of operation the driver may ask for (0x6060). */
 typedef enum { RT_CO_MODE_PV = 3, RT_CO_MODE_CSV = 9 } rt_co_mode_t;
 
@@ -67,6 +75,7 @@ enum {
 /* One PDO: its COB-ID and its mapping (co_pdo_map_t{entries, count}). */
 typedef struct {
     uint32_t cob_id;             /* 0x181..0x57F */
+    uint8_t transmission_type;   /* sub 2 of 0x1400+n / 0x1800+n: TPDO 1; RPDO 0..240, 254, 255 */
     co_pdo_entry_t entries[RT_CO_MAP_ENTRIES_MAX];
     size_t count;
     unsigned bits;               /* sum of the entries' bits, <= 64 */
@@ -82,7 +91,8 @@ typedef struct {
     int node_id;                 /* 1..127, distinct */
     double hb_producer_s;        /* the node's 0x1017 */
     double hb_consumer_s;        /* the master's consumer time for it, > hb_producer_s */
-    rt_co_pdo_t rpdo[RT_CO_PDOS_MAX], tpdo[RT_CO_PDOS_MAX];
+    rt_co_pdo_mapping_t pdo_mapping; /* write (default) or fixed */
+    rt_co_pdo_t rpdo[RT_CO_PDOS_MAX], tpdo[RT_CO_PDOS_MAX]; /* [n] is RPDO/TPDO n+1: 0x1400+n/0x1800+n */
     size_t n_rpdo, n_tpdo;
 } rt_co_node_t;
 

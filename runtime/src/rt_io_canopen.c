@@ -13,14 +13,15 @@
  *           node missing then is a fault naming it (phase FAILED, nothing is
  *           ever enabled, the inputs stay stale);
  *   SDO     per node, in parallel across nodes, one transfer at a time:
- *           0x1017 heartbeat producer time (ms); read 0x1000 device type;
- *           the drive also 0x6060 = mode_of_operation, read back 0x6061, and
- *           when 0x6060 is refused or 0x6061 differs, the same with
- *           mode_fallback. An abort or a timeout is a fault naming the
- *           node, the object and the abort code (a timeout, RT_CO_SDO_TIMEOUT_US
- *           per response, is first tried again RT_CO_SDO_RETRIES times). PDO maps are not written:
- *           the nodes' default maps (and transmission type 1) must match
- *           configs/canopen.yaml;
+ *           the node's configuration (rt_canopen_boot.h): 0x1017 heartbeat
+ *           producer time; read 0x1000; every configured PDO's mapping
+ *           written in CiA 301's order (or read back: pdo_mapping fixed, or
+ *           a refused mapping write) with its transmission type and COB-ID;
+ *           the drive's 0x6060 / 0x6061 with the fallback mode. A fault
+ *           (a refused SDO, a timeout RT_CO_SDO_TIMEOUT_US per response
+ *           tried RT_CO_BOOT_RETRIES times more, a mapping read back that
+ *           differs) names the node, the object, what was found and
+ *           expected (phase FAILED);
  *   START   NMT start to all nodes;
  *   RUN     the cycle: every sync_period_cycles cycles the RPDOs, then the
  *           SYNC (the nodes apply the RPDOs and answer with their TPDOs).
@@ -67,6 +68,7 @@
 
 #include "co/co.h"
 #include "rt_can_frames.h"
+#include "rt_canopen_boot.h"
 #include "rt_canopen_config.h"
 #include "rt_io.h"
 #include "rt_slcan.h"
@@ -74,38 +76,22 @@
 
 #define RT_CO_BOOT_TIMEOUT_S 2.0    /* every boot-up within this after the reset communication */
 #define RT_CO_SDO_TIMEOUT_US 200000 /* per SDO response */
-#define RT_CO_SDO_RETRIES 2         /* a transfer that timed out is tried again this many times */
 #define RT_CO_RESET_WINDOW_S 1.0    /* a RESET_FAULT lets the stepper try the fault reset this long */
 #define RX_QUEUE 1024
 #define RX_BUDGET 256               /* SocketCAN frames per cycle at most */
 #define TX_MAX 24                   /* frames one cycle sends at most */
 #define READER_POLL_MS 50
-#define SDO_STEPS_MAX 8
 
 RT_SPSC_DEFINE(rt_co_rxq, rt_can_frame_t, RX_QUEUE);
 
 typedef enum { PH_RESET = 0, PH_BOOT, PH_SDO, PH_START, PH_RUN, PH_FAILED } phase_t;
 static const char *const phase_names[] = {"reset", "boot", "sdo", "start", "run", "failed"};
 
-typedef enum { STEP_DOWNLOAD, STEP_UPLOAD } step_kind_t;
-typedef enum { CHECK_NONE = 0, CHECK_MODE, CHECK_DEVICE_TYPE } step_check_t;
-
-typedef struct {
-    step_kind_t kind;
-    uint16_t index;
-    uint8_t subindex;
-    uint8_t len;
-    uint8_t data[4];
-    step_check_t check;
-} sdo_step_t;
-
 typedef struct {
     co_sdo_client_t sdo;
     co_hb_t hb;
-    sdo_step_t steps[SDO_STEPS_MAX];
-    int n_steps, step, started, done, retries;
-    uint8_t rx[8];
-    uint32_t device_type;
+    rt_co_boot_t boot;           /* its SDO configuration (phase SDO) */
+    int configured;              /* boot done */
     uint32_t bootups_at_reset;
     unsigned inputs;             /* RT_STALE_* bits this node delivers */
     int emcy_active;             /* a sensor's EMCY since its last error reset */
@@ -146,8 +132,9 @@ typedef struct {
     atomic_int shown_phase;
     atomic_uint shown_missing;   /* node-role bits: no boot-up / heartbeat lost / not operational */
     atomic_uint shown_lost;
-    atomic_uint shown_sdo_fail;  /* role + 1 of the node whose SDO failed, 0 none */
-    atomic_uint shown_sdo_index, shown_sdo_abort;
+    atomic_uint shown_sdo_fail;  /* role + 1 of the node whose configuration failed, 0 none (release) */
+    char fault_text[256];        /* its fault: written once before shown_sdo_fail */
+    atomic_uint shown_pdos_written, shown_pdos_read_back;
     atomic_uint shown_emcy_node, shown_emcy_code;
     atomic_int shown_402;
     atomic_int shown_mode;
@@ -263,30 +250,12 @@ static void send_frames(co_ctx_t *x, const co_frame_t *frames, size_t n) {
 
 /* ------------------------------------------------------------------ set-up */
 
-static void add_step(node_t *n, step_kind_t kind, uint16_t index, uint8_t sub, uint32_t value, uint8_t len,
-                     step_check_t check) {
-    sdo_step_t *s = &n->steps[n->n_steps++];
-    s->kind = kind;
-    s->index = index;
-    s->subindex = sub;
-    s->len = len;
-    s->check = check;
-    for (unsigned i = 0; i < 4; i++)
-        s->data[i] = (uint8_t)(value >> (8 * i));
-}
-
 static void plan_sdo(co_ctx_t *x) {
     for (int r = 0; r < RT_CO_NODES; r++) {
-        node_t *n = &x->node[r];
-        const rt_co_node_t *c = &x->co.node[r];
-        n->n_steps = n->step = n->started = n->done = 0;
-        const uint32_t hb_ms = (uint32_t)lround(c->hb_producer_s * 1e3);
-        add_step(n, STEP_DOWNLOAD, 0x1017, 0, hb_ms, 2, CHECK_NONE);
-        add_step(n, STEP_UPLOAD, 0x1000, 0, 0, 0, CHECK_DEVICE_TYPE);
-        if (r == RT_CO_DRIVE) {
-            add_step(n, STEP_DOWNLOAD, 0x6060, 0, (uint32_t)(uint8_t)x->mode, 1, CHECK_NONE);
-            add_step(n, STEP_UPLOAD, 0x6061, 0, 0, 0, CHECK_MODE);
-        }
+        const int drive = r == RT_CO_DRIVE;
+        rt_co_boot_plan(&x->node[r].boot, &x->co.node[r], drive ? (int)x->co.mode : 0,
+                        drive ? (int)x->co.mode_fallback : 0);
+        x->node[r].configured = 0;
     }
 }
 
@@ -375,10 +344,9 @@ static void enter(co_ctx_t *x, phase_t p, int64_t now_ns) {
     atomic_store_explicit(&x->shown_phase, (int)p, memory_order_relaxed);
 }
 
-static void sdo_fail(co_ctx_t *x, int role, uint16_t index, uint32_t abort_code, int64_t now_ns) {
-    atomic_store_explicit(&x->shown_sdo_index, index, memory_order_relaxed);
-    atomic_store_explicit(&x->shown_sdo_abort, abort_code, memory_order_relaxed);
-    atomic_store_explicit(&x->shown_sdo_fail, (unsigned)role + 1u, memory_order_relaxed);
+static void sdo_fail(co_ctx_t *x, int role, int64_t now_ns) {
+    (void)rt_co_boot_fault_text(&x->node[role].boot, &x->co.node[role], x->fault_text, sizeof x->fault_text);
+    atomic_store_explicit(&x->shown_sdo_fail, (unsigned)role + 1u, memory_order_release);
     enter(x, PH_FAILED, now_ns);
 }
 
@@ -434,62 +402,26 @@ static void handle_pdo(co_ctx_t *x, const co_frame_t *f, int64_t now_ns) {
 static void advance_sdo(co_ctx_t *x, int64_t now_ns, co_frame_t *tx, size_t *ntx) {
     const uint64_t now_us = (uint64_t)(now_ns / 1000);
     int all_done = 1;
+    unsigned written = 0, read_back = 0;
     for (int r = 0; r < RT_CO_NODES && x->phase == PH_SDO; r++) {
         node_t *n = &x->node[r];
-        if (n->done)
-            continue;
-        all_done = 0;
-        sdo_step_t *s = &n->steps[n->step];
-        if (!n->started) {
-            memset(n->rx, 0, sizeof n->rx);
-            if (s->kind == STEP_DOWNLOAD)
-                (void)co_sdo_start_download(&n->sdo, s->index, s->subindex, s->data, s->len, now_us);
-            else
-                (void)co_sdo_start_upload(&n->sdo, s->index, s->subindex, n->rx, sizeof n->rx, now_us);
-            n->started = 1;
-        }
-        co_frame_t f;
-        co_sdo_result_t res;
-        while ((res = co_sdo_poll(&n->sdo, now_us, &f)) == CO_SDO_SEND && *ntx < TX_MAX)
-            tx[(*ntx)++] = f;
-        if (res == CO_SDO_ERROR && !n->sdo.abort_by_server && n->sdo.abort_code == CO_SDO_ABORT_TIMEOUT &&
-            n->retries < RT_CO_SDO_RETRIES) {
-            n->retries++; /* no answer (a node still busy with its reset?): again */
-            n->started = 0;
-            continue;
-        }
-        if (res == CO_SDO_ERROR) {
-            if (r == RT_CO_DRIVE && s->index == 0x6060 && x->mode != (int)x->co.mode_fallback) {
-                x->mode = (int)x->co.mode_fallback; /* refused: the fallback mode */
-                s->data[0] = (uint8_t)x->mode;
-                n->started = 0;
-                continue;
+        if (!n->configured) {
+            const rt_co_boot_result_t res = rt_co_boot_advance(&n->boot, &n->sdo, now_us, tx, ntx, TX_MAX);
+            if (res == RT_CO_BOOT_FAILED) {
+                sdo_fail(x, r, now_ns);
+                return;
             }
-            sdo_fail(x, r, s->index, n->sdo.abort_code, now_ns);
-            return;
+            n->configured = res == RT_CO_BOOT_DONE;
+            all_done &= n->configured;
         }
-        if (res != CO_SDO_DONE)
-            continue;
-        if (s->check == CHECK_DEVICE_TYPE) {
-            n->device_type = (uint32_t)n->rx[0] | (uint32_t)n->rx[1] << 8 | (uint32_t)n->rx[2] << 16 |
-                             (uint32_t)n->rx[3] << 24;
-        } else if (s->check == CHECK_MODE && (int8_t)n->rx[0] != (int8_t)x->mode) {
-            if (x->mode != (int)x->co.mode_fallback) {
-                x->mode = (int)x->co.mode_fallback; /* not taken: try the fallback */
-                n->step -= 1;
-                n->steps[n->step].data[0] = (uint8_t)x->mode;
-                n->started = 0;
-                continue;
-            }
-            sdo_fail(x, r, 0x6061, (uint32_t)(uint8_t)n->rx[0], now_ns);
-            return;
-        }
-        n->started = 0;
-        n->retries = 0;
-        if (++n->step >= n->n_steps)
-            n->done = 1;
+        written += n->boot.pdos_written;
+        read_back += n->boot.pdos_read_back;
     }
+    if (x->node[RT_CO_DRIVE].boot.mode != 0)
+        x->mode = x->node[RT_CO_DRIVE].boot.mode;
     atomic_store_explicit(&x->shown_mode, x->mode, memory_order_relaxed);
+    atomic_store_explicit(&x->shown_pdos_written, written, memory_order_relaxed);
+    atomic_store_explicit(&x->shown_pdos_read_back, read_back, memory_order_relaxed);
     if (all_done && x->phase == PH_SDO) {
         x->nmt_pending = CO_NMT_START;
         enter(x, PH_START, now_ns);
@@ -696,7 +628,7 @@ static void co_status(void *ctx, char *buf, size_t n) {
     const int ph = atomic_load_explicit(&x->shown_phase, memory_order_relaxed);
     const unsigned missing = atomic_load_explicit(&x->shown_missing, memory_order_relaxed);
     const unsigned lost = atomic_load_explicit(&x->shown_lost, memory_order_relaxed);
-    const unsigned sdo = atomic_load_explicit(&x->shown_sdo_fail, memory_order_relaxed);
+    const unsigned sdo = atomic_load_explicit(&x->shown_sdo_fail, memory_order_acquire);
     char miss[160], lst[160];
     names_of(x, missing, miss, sizeof miss);
     names_of(x, lost, lst, sizeof lst);
@@ -708,10 +640,11 @@ static void co_status(void *ctx, char *buf, size_t n) {
         k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; no boot-up within %.1f s: missing %s",
                               RT_CO_BOOT_TIMEOUT_S, miss);
     if (sdo)
-        k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; SDO 0x%04X of %s (node %d) failed: abort 0x%08X",
-                              atomic_load_explicit(&x->shown_sdo_index, memory_order_relaxed),
-                              x->co.node[sdo - 1].name, x->co.node[sdo - 1].node_id,
-                              atomic_load_explicit(&x->shown_sdo_abort, memory_order_relaxed));
+        k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; %s", x->fault_text);
+    if (ph >= PH_START && ph != PH_FAILED)
+        k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; pdo maps written %u read back %u",
+                              atomic_load_explicit(&x->shown_pdos_written, memory_order_relaxed),
+                              atomic_load_explicit(&x->shown_pdos_read_back, memory_order_relaxed));
     if (lost)
         k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; heartbeat lost or not operational: %s", lst);
     k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; drive %s, mode %d; emcy %llu",

@@ -194,13 +194,16 @@ static int check_canopen(const char *path, const rt_config_t *cfg) {
            co.sync_period_cycles, cfg->period_s, cfg->source_path);
     for (int i = 0; i < RT_CO_NODES; ++i) {
         const rt_co_node_t *n = &co.node[i];
-        printf("node %d %s CiA %d heartbeat %.10g s (consumer %.10g s)", n->node_id, n->name, n->profile,
-               n->hb_producer_s, n->hb_consumer_s);
+        printf("node %d %s CiA %d heartbeat %.10g s (consumer %.10g s) pdo_mapping %s", n->node_id, n->name,
+               n->profile, n->hb_producer_s, n->hb_consumer_s,
+               n->pdo_mapping == RT_CO_PDO_MAPPING_FIXED ? "fixed" : "write");
         for (size_t p = 0; p < n->n_rpdo; ++p) {
-            printf(" rpdo 0x%03X %u bits", (unsigned)n->rpdo[p].cob_id, n->rpdo[p].bits);
+            printf(" rpdo 0x%03X %u bits type %u", (unsigned)n->rpdo[p].cob_id, n->rpdo[p].bits,
+                   (unsigned)n->rpdo[p].transmission_type);
         }
         for (size_t p = 0; p < n->n_tpdo; ++p) {
-            printf(" tpdo 0x%03X %u bits", (unsigned)n->tpdo[p].cob_id, n->tpdo[p].bits);
+            printf(" tpdo 0x%03X %u bits type %u", (unsigned)n->tpdo[p].cob_id, n->tpdo[p].bits,
+                   (unsigned)n->tpdo[p].transmission_type);
         }
         printf("\n");
     }

@@ -25,10 +25,10 @@ class AnalogIO(EmulatedNode):
     EDS = "analog-io-cia401.eds"
     CHANNELS = {"A": 1, "B": 2}
 
-    def __init__(self, network, node_id: int, eds=None):
+    def __init__(self, network, node_id: int, eds=None, fixed_pdo_maps: bool = False):
         self.pressures_Pa = {"A": 0.0, "B": 0.0}
         self.wire_break = {"A": False, "B": False}
-        super().__init__(network, node_id, eds)
+        super().__init__(network, node_id, eds, fixed_pdo_maps)
 
     def set_pressures(self, pA_Pa: float, pB_Pa: float) -> None:
         """The chamber pressures (gauge, Pa) the transmitters see; sent at the next cycle."""

@@ -114,7 +114,7 @@ class Drive(EmulatedNode):
     EDS = "drive-cia402.eds"
 
     def __init__(self, network, node_id: int, eds=None, dynamics: DriveDynamics | None = None,
-                 coast_time_constant_s: float = 0.2):
+                 coast_time_constant_s: float = 0.2, fixed_pdo_maps: bool = False):
         self.dynamics = dynamics or DriveDynamics()
         self.coast_time_constant_s = coast_time_constant_s
         self.state = NOT_READY
@@ -127,7 +127,7 @@ class Drive(EmulatedNode):
         self._reset_edge = False
         self._last_cw = 0
         self._profile_ref = 0.0
-        super().__init__(network, node_id, eds)
+        super().__init__(network, node_id, eds, fixed_pdo_maps)
         self.node.add_write_callback(self._on_controlword)
 
     # -- the SI API -----------------------------------------------------------

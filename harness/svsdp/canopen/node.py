@@ -2,6 +2,18 @@
 its NMT slave (boot-up, heartbeat 0x1017), its PDOs as the object dictionary
 configures them (a master may remap them over SDO), and one cycle per SYNC.
 
+PDO remapping over SDO is checked as a node with dynamic mapping does
+(CiA 301 7.4.7.2, 7.5.2.35-38): the mapping (0x1600.. / 0x1A00..) may change
+only while its PDO is not valid (COB-ID bit 31 set) and, for the entries,
+while sub 0 is 0 (else abort 0x06010000); an entry must name an object of
+the dictionary (0x06020000 / 0x06090011) that is PDO-mappable (0x06040041)
+with its size in bits (0x06040041); sub 0 = k needs entries 1..k of at most
+64 bits together (0x06040042); a valid PDO's COB-ID may change only bit 31
+(0x06090030). ``fixed_pdo_maps=True`` makes the node one with a fixed
+mapping: every write to a mapping object is refused as read only
+(0x06010002), the EDS defaults stay. ``sdo_aborts`` lists what the node
+refused: (index, subindex, abort code).
+
 One cycle (on each SYNC, or on the emulator's own timer when started with
 ``period_s`` for a free-running node without a SYNC producer):
 
@@ -26,6 +38,7 @@ import time
 
 import canopen
 from canopen.objectdictionary import ODArray, ODRecord
+from canopen.sdo import SdoAbortedError
 
 from .. import paths
 
@@ -33,6 +46,16 @@ logger = logging.getLogger(__name__)
 
 SYNC_TYPES = range(0, 241)       # CiA 301 transmission types applied / sent on SYNC
 PDO_CONFIG = range(0x1400, 0x1C00)  # RPDO/TPDO communication and mapping parameters
+PDO_COMM = (range(0x1400, 0x1600), range(0x1800, 0x1A00))
+PDO_MAPPING = (range(0x1600, 0x1800), range(0x1A00, 0x1C00))
+COB_ID_NOT_VALID = 0x80000000
+ABORT_UNSUPPORTED_ACCESS = 0x06010000
+ABORT_READ_ONLY = 0x06010002
+ABORT_NO_OBJECT = 0x06020000
+ABORT_NOT_MAPPABLE = 0x06040041
+ABORT_MAP_TOO_LONG = 0x06040042
+ABORT_NO_SUBINDEX = 0x06090011
+ABORT_INVALID_VALUE = 0x06090030
 NMT_OPERATIONAL = 5
 DT_MAX_S = 0.1                   # one cycle integrates at most this long (a stalled SYNC)
 
@@ -48,8 +71,11 @@ class EmulatedNode:
 
     EDS = ""   # the file name in configs/canopen/
 
-    def __init__(self, network: canopen.Network, node_id: int, eds: str | pathlib.Path | None = None):
+    def __init__(self, network: canopen.Network, node_id: int, eds: str | pathlib.Path | None = None,
+                 fixed_pdo_maps: bool = False):
         self.network = network
+        self.fixed_pdo_maps = fixed_pdo_maps
+        self.sdo_aborts: list[tuple[int, int, int]] = []
         self.eds = pathlib.Path(eds) if eds is not None else eds_path(self.EDS)
         self.node = network.create_node(node_id, str(self.eds))
         self.id = node_id
@@ -144,7 +170,48 @@ class EmulatedNode:
 
     def _on_sdo_write(self, index, subindex, od, data) -> None:
         if index in PDO_CONFIG:
+            try:
+                self._check_pdo_write(index, subindex, int.from_bytes(data, "little"))
+            except SdoAbortedError as e:
+                self.sdo_aborts.append((index, subindex, e.code))
+                raise
             self._pdo_dirty = True
+
+    def _check_pdo_write(self, index: int, subindex: int, value: int) -> None:
+        """Refuse a PDO parameter write as a node with dynamic mapping does
+        (or, fixed_pdo_maps, any mapping write): SdoAbortedError."""
+        if any(index in r for r in PDO_COMM):
+            if subindex == 1:
+                old = self.get_raw(index, 1)
+                if not old & COB_ID_NOT_VALID and not value & COB_ID_NOT_VALID and (old ^ value) & 0x7FF:
+                    raise SdoAbortedError(ABORT_INVALID_VALUE)     # a valid PDO's COB-ID
+            return
+        if self.fixed_pdo_maps:
+            raise SdoAbortedError(ABORT_READ_ONLY)
+        comm = index - 0x200
+        if not self.get_raw(comm, 1) & COB_ID_NOT_VALID:
+            raise SdoAbortedError(ABORT_UNSUPPORTED_ACCESS)        # the PDO is valid
+        if subindex == 0:
+            bits = 0
+            for sub in range(1, value + 1):
+                entry = self.get_raw(index, sub) if sub in self.node.object_dictionary[index] else 0
+                bits += entry & 0xFF
+                if entry == 0 or bits > 64:
+                    raise SdoAbortedError(ABORT_MAP_TOO_LONG)
+            return
+        if self.get_raw(index, 0) != 0:
+            raise SdoAbortedError(ABORT_UNSUPPORTED_ACCESS)        # entries only while sub 0 is 0
+        obj_index, obj_sub, bits = value >> 16, (value >> 8) & 0xFF, value & 0xFF
+        od = self.node.object_dictionary
+        if obj_index not in od:
+            raise SdoAbortedError(ABORT_NO_OBJECT)
+        obj = od[obj_index]
+        if isinstance(obj, (ODRecord, ODArray)):
+            if obj_sub not in obj:
+                raise SdoAbortedError(ABORT_NO_SUBINDEX)
+            obj = obj[obj_sub]
+        if not obj.pdo_mappable or len(obj) != bits:
+            raise SdoAbortedError(ABORT_NOT_MAPPABLE)
 
     # -- PDOs -----------------------------------------------------------------
     def _configure_pdos(self) -> None:

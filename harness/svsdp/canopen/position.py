@@ -18,9 +18,9 @@ class PositionSensor(EmulatedNode):
 
     EDS = "position-cia406.eds"
 
-    def __init__(self, network, node_id: int, eds=None):
+    def __init__(self, network, node_id: int, eds=None, fixed_pdo_maps: bool = False):
         self.x_m = 0.0
-        super().__init__(network, node_id, eds)
+        super().__init__(network, node_id, eds, fixed_pdo_maps)
 
     @property
     def step_m(self) -> float:
