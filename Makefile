@@ -212,7 +212,7 @@ runtime: deps $(RUNTIME_BIN)
 # Runtime test programs: C unit tests (cmocka) and the helpers the pytest
 # suites start as processes.
 RUNTIME_TEST_BINS := $(BUILD)/tests/test_spsc $(BUILD)/tests/test_spsc_tsan $(BUILD)/tests/test_slcan \
-	$(BUILD)/tests/test_commands $(CO_TEST_BINS) $(BUILD)/tests/test_canopen_config
+	$(BUILD)/tests/test_commands $(CO_TEST_BINS) $(BUILD)/tests/test_canopen_config $(BUILD)/tests/test_canopen_boot
 RUNTIME_TEST_TOOLS := $(BUILD)/tests/dds_echo $(BUILD)/tests/slcan_loop $(BUILD)/tests/slcan_rig
 CAN_SRC := runtime/src/rt_io_slcan.c runtime/src/rt_slcan.c runtime/src/rt_can_frames.c runtime/src/rt_socketcan.c
 
@@ -232,6 +232,12 @@ $(BUILD)/tests/test_canopen_config: runtime/tests/test_canopen_config.c runtime/
 	@mkdir -p $(dir $@)
 	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_canopen_config.c runtime/src/rt_canopen_config.c \
 	  $(CO_SRC) $(HOSTED_LIB) -lcyaml -lcmocka -lm -o $@
+
+$(BUILD)/tests/test_canopen_boot: runtime/tests/test_canopen_boot.c runtime/src/rt_canopen_boot.c $(CO_SRC) \
+		$(RUNTIME_HDR) $(CO_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(RUNTIME_CFLAGS) -O1 $(SANITIZE) runtime/tests/test_canopen_boot.c runtime/src/rt_canopen_boot.c \
+	  $(CO_SRC) -lcmocka -lm -o $@
 
 $(BUILD)/tests/test_co_%: runtime/tests/test_co_%.c $(CO_SRC) $(CO_HDR)
 	@mkdir -p $(dir $@)
