@@ -402,3 +402,74 @@ def test_controlword_over_sdo_when_rpdo1_is_disabled(networks):
         assert wait_until(lambda: node.state == "SWITCH ON DISABLED")
     finally:
         drv.stop()
+
+
+def test_python_canopens_remapping_changes_what_the_tpdo_carries(networks):
+    """PdoMap.save() (python-canopen's CiA 301 sequence) remaps the drive's
+    TPDO1 to statusword + torque on another COB-ID: the emulator accepts it
+    and packs the new layout."""
+    master, emulated = networks
+    node = remote(master, DRIVE_ID, "drive-cia402.eds")
+    drv = drive_mod.Drive(emulated, DRIVE_ID)
+    drv.start()
+    try:
+        assert node.nmt.wait_for_heartbeat(timeout=2.0) == "PRE-OPERATIONAL"
+        node.tpdo.read()
+        tpdo = node.tpdo[1]
+        tpdo.clear()
+        tpdo.add_variable(0x6041)
+        tpdo.add_variable(0x6077)
+        tpdo.cob_id, tpdo.trans_type, tpdo.enabled = 0x1A5, 1, True
+        tpdo.save()
+        assert drv.sdo_aborts == []
+        assert [drv.get_raw(0x1A00, k) for k in range(0, 3)] == [2, 0x60410010, 0x60770010]
+        master.sync.start(SYNC_S)
+        node.nmt.state = "OPERATIONAL"
+        assert tpdo.wait_for_reception(timeout=1.0) is not None
+        assert len(tpdo.data) == 4
+        assert tpdo["Statusword"].raw & 0x4F == 0x40                   # SWITCH ON DISABLED
+    finally:
+        drv.stop()
+
+
+def test_remapping_out_of_cia301_order_is_refused_as_a_node_does(networks):
+    """CiA 301's abort codes for what a node with dynamic mapping refuses; a
+    node made with fixed_pdo_maps refuses every mapping write as read only."""
+    master, emulated = networks
+    node = remote(master, DRIVE_ID, "drive-cia402.eds")
+    fixed = remote(master, IO_ID, "analog-io-cia401.eds")
+    drv = drive_mod.Drive(emulated, DRIVE_ID)
+    io = analog_io.AnalogIO(emulated, IO_ID, fixed_pdo_maps=True)
+    drv.start()
+    io.start()
+
+    def refused(sdo, index, sub, value, size):
+        with pytest.raises(canopen.SdoAbortedError) as e:
+            sdo.download(index, sub, value.to_bytes(size, "little"))
+        return e.value.code
+
+    try:
+        assert node.nmt.wait_for_heartbeat(timeout=2.0) == "PRE-OPERATIONAL"
+        sdo = node.sdo
+        assert refused(sdo, 0x1A00, 0, 0, 1) == 0x06010000            # TPDO1 valid: no mapping change
+        assert refused(sdo, 0x1800, 1, 0x1A5, 4) == 0x06090030        # a valid PDO's COB-ID
+        sdo.download(0x1800, 1, (0x80000181).to_bytes(4, "little"))  # not valid: now it may change
+        assert refused(sdo, 0x1A00, 1, 0x60770010, 4) == 0x06010000   # entries only while sub 0 is 0
+        sdo.download(0x1A00, 0, bytes([0]))
+        assert refused(sdo, 0x1A00, 1, 0x10170010, 4) == 0x06040041   # 0x1017 is not mappable
+        assert refused(sdo, 0x1A00, 1, 0x60770020, 4) == 0x06040041   # 0x6077 has 16 bits, not 32
+        assert refused(sdo, 0x1A00, 1, 0x6FFF0010, 4) == 0x06020000   # no such object
+        for k, entry in enumerate((0x606C0020, 0x606C0020, 0x60410010), start=1):
+            sdo.download(0x1A00, k, entry.to_bytes(4, "little"))
+        assert refused(sdo, 0x1A00, 0, 3, 1) == 0x06040042            # 80 bits
+        sdo.download(0x1A00, 0, bytes([2]))
+        assert [code for i, s, code in drv.sdo_aborts] == [0x06010000, 0x06090030, 0x06010000, 0x06040041,
+                                                           0x06040041, 0x06020000, 0x06040042]
+        assert fixed.nmt.wait_for_heartbeat(timeout=2.0) == "PRE-OPERATIONAL"
+        fixed.sdo.download(0x1800, 1, (0x80000187).to_bytes(4, "little"))
+        for sub in (0, 1):
+            assert refused(fixed.sdo, 0x1A00, sub, 0, 1 if sub == 0 else 4) == 0x06010002
+        assert io.get_raw(0x1A00, 0) == 2                              # the EDS default stays
+    finally:
+        drv.stop()
+        io.stop()
