@@ -1,4 +1,5 @@
-"""The PDO configuration at start-up of svsdp-runtime --io canopen:slcan:PTY
+"""The PDO configuration (and the device profile check) at start-up of
+svsdp-runtime --io canopen:slcan:PTY
 (runtime/src/rt_canopen_boot.c) against the python-canopen emulators
 (harness/svsdp/canopen) over an SLCAN pty pair (svsdp.canopen.ptybus), no
 plant: the nodes are only configured and started, nothing is enabled.
@@ -35,7 +36,7 @@ from svsdp.canopen.ptybus import PtyPair, slcan_frames  # noqa: E402
 
 EMULATORS_YAML = pathlib.Path(__file__).parent / "data" / "canopen-emulators.yaml"
 PERIOD_S = 0.005
-RUN_S = 3.0          # boot, configuration and a second of cycles
+RUN_S = 2.0          # boot and configuration (0.3 to 0.6 s from reset to start measured), then cycles
 COB_ID_NOT_VALID = 0x80000000
 
 
@@ -73,7 +74,8 @@ class Bus:
         self.tmp_path = tmp_path
         self.pair = PtyPair()
         self.net = canopen.Network()
-        self.net.connect(interface="slcan", channel=self.pair.peer_pty, bitrate=1000000)
+        # a pty: no adapter to wait for (python-can's slcan sleeps 2 s after opening by default)
+        self.net.connect(interface="slcan", channel=self.pair.peer_pty, bitrate=1000000, sleep_after_open=0)
         self.drive = Drive(self.net, 1, fixed_pdo_maps=fixed_drive)
         self.pos = PositionSensor(self.net, 2)
         self.io = AnalogIO(self.net, 3)
@@ -163,7 +165,7 @@ def test_the_start_up_writes_every_pdo_mapping_in_cia301_order(bus):
 
     # python-canopen's SDO client reads the same configuration back through the pty pair
     net = canopen.Network()
-    net.connect(interface="slcan", channel=bus.pair.runtime_pty, bitrate=1000000)
+    net.connect(interface="slcan", channel=bus.pair.runtime_pty, bitrate=1000000, sleep_after_open=0)
     try:
         for name, node_id, eds in (("drive", 1, "drive-cia402.eds"), ("position", 2, "position-cia406.eds"),
                                    ("io", 3, "analog-io-cia401.eds")):
@@ -262,3 +264,21 @@ def refuse_cob_ids(index, subindex, value):
     from canopen.sdo import SdoAbortedError
     if 0x1800 <= index < 0x1A00 and subindex == 1:
         raise SdoAbortedError(0x06010002)
+
+
+def test_a_node_of_another_profile_fails_naming_it(bus):
+    doc = emulator_config()                   # the drive and the I/O module swapped: IDs 3 and 1
+    doc["nodes"]["drive"]["node_id"]["value"], doc["nodes"]["io"]["node_id"]["value"] = 3, 1
+    for name in ("drive", "io"):
+        for pdo in doc["nodes"][name].get("rpdo", []) + doc["nodes"][name].get("tpdo", []):
+            pdo["cob_id"] = pdo["cob_id"] & ~0x7F | doc["nodes"][name]["node_id"]["value"]
+    summary, stderr = bus.run(doc)
+    status = summary["io_status"]
+    od_type = {n: canopen.import_od(str(eds_path(e)), 1)[0x1000].default
+               for n, e in (("drive", "drive-cia402.eds"), ("io", "analog-io-cia401.eds"))}
+    texts = [f"device type 0x1000 of drive (node 3): found 0x{od_type['io']:08X} (profile 401), expected profile "
+             "CiA 402 in bits 0-15",
+             f"device type 0x1000 of io (node 1): found 0x{od_type['drive']:08X} (profile 402), expected profile "
+             "CiA 401 in bits 0-15"]
+    assert "phase failed" in status and any(t in status for t in texts), status
+    not_enabled(bus)

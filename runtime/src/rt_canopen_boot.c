@@ -58,6 +58,7 @@ void rt_co_boot_plan(rt_co_boot_t *b, const rt_co_node_t *node, int mode, int mo
     b->fixed = node->pdo_mapping == RT_CO_PDO_MAPPING_FIXED;
     b->mode = mode;
     b->mode_fallback = mode_fallback;
+    b->profile = node->profile;
     add(b, K_WRITE, 0x1017, 0, 2, (uint32_t)lround(node->hb_producer_s * 1e3), 0);
     add(b, K_DEVICE_TYPE, 0x1000, 0, 0, 0, 0);
     for (size_t p = 0; p < node->n_rpdo; p++)
@@ -156,6 +157,8 @@ rt_co_boot_result_t rt_co_boot_advance(rt_co_boot_t *b, co_sdo_client_t *sdo, ui
     switch (s->kind) {
     case K_DEVICE_TYPE:
         b->device_type = got;
+        if (b->profile != 0 && (got & 0xFFFFu) != (uint32_t)b->profile)
+            return fail(b, RT_CO_BOOT_WRONG_PROFILE, 0, got, (uint32_t)b->profile);
         break;
     case K_MODE_DISPLAY:
         if ((int8_t)b->rx[0] != (int8_t)b->mode) {
@@ -209,6 +212,10 @@ int rt_co_boot_fault_text(const rt_co_boot_t *b, const rt_co_node_t *node, char 
     case RT_CO_BOOT_MODE_NOT_TAKEN:
         return snprintf(buf, n, "modes of operation display 0x6061 of %s (node %d): found %d, expected %d",
                         node->name, node->node_id, (int)(int8_t)b->fault_found, (int)(int8_t)b->fault_expected);
+    case RT_CO_BOOT_WRONG_PROFILE:
+        return snprintf(buf, n, "device type 0x1000 of %s (node %d): found 0x%08X (profile %u), expected profile "
+                        "CiA %u in bits 0-15", node->name, node->node_id, b->fault_found, b->fault_found & 0xFFFFu,
+                        b->fault_expected);
     default:
         return snprintf(buf, n, "no fault");
     }

@@ -5,7 +5,8 @@
  *
  * The steps, in order:
  *   0x1017:0   = the heartbeat producer time (ms, 16 bits);
- *   0x1000:0   read (the device type, kept for the status);
+ *   0x1000:0   read: the device type's profile (bits 0-15) must be the
+ *              node's (402, 406, 401);
  *   every configured PDO, RPDOs then TPDOs, PDO n+1 of the list at
  *   communication 0x1400+n / 0x1800+n and mapping 0x1600+n / 0x1A00+n, in
  *   CiA 301's order (7.4.7.2 / 7.5.2.36, "dynamic mapping"):
@@ -42,7 +43,8 @@ typedef enum {
     RT_CO_BOOT_OK = 0,
     RT_CO_BOOT_SDO_FAILED,       /* refused (abort_by_server) or timed out: fault_abort */
     RT_CO_BOOT_MAP_DIFFERS,      /* a mapping read back: fault_found != fault_expected */
-    RT_CO_BOOT_MODE_NOT_TAKEN    /* 0x6061 differs from the fallback mode too */
+    RT_CO_BOOT_MODE_NOT_TAKEN,   /* 0x6061 differs from the fallback mode too */
+    RT_CO_BOOT_WRONG_PROFILE     /* 0x1000 bits 0-15 (fault_found) not the node's profile (fault_expected) */
 } rt_co_boot_fault_t;
 
 /* One SDO transfer of the plan. */
@@ -63,6 +65,7 @@ typedef struct {
     int fixed;                   /* pdo_mapping fixed: every PDO read back */
     int read_back;               /* the current PDO is read back (fixed, or a mapping write refused) */
     int mode, mode_fallback;     /* the drive's 0x6060 wish and its fallback; 0: not a drive */
+    int profile;                 /* CiA profile number 0x1000 must show in bits 0-15; 0 any */
     uint8_t tx[4], rx[8];
     uint32_t device_type;        /* 0x1000 as read */
     unsigned pdos_written;       /* PDOs whose mapping was written */
@@ -75,7 +78,8 @@ typedef struct {
     uint32_t fault_found, fault_expected; /* RT_CO_BOOT_MAP_DIFFERS (entries; counts at subindex 0), _MODE_ */
 } rt_co_boot_t;
 
-/* Plan the configuration of `node` (loaded by rt_canopen_config_load);
+/* Plan the configuration of `node` (loaded by rt_canopen_config_load;
+ * node->profile the CiA profile 0x1000 must show, 0 for any);
  * mode / mode_fallback the drive's modes of operation (rt_co_mode_t), 0 for
  * a node without. O(steps). b and node must not be NULL. */
 void rt_co_boot_plan(rt_co_boot_t *b, const rt_co_node_t *node, int mode, int mode_fallback);

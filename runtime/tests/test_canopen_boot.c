@@ -3,7 +3,8 @@
  * dictionary with read-only entries, refusals and silence on request):
  * the writes in CiA 301's order with the values worked out here by hand,
  * the read-back when a mapping write is refused or the mapping is fixed,
- * the faults and their words, the mode fallback, the timeout retries. */
+ * the faults and their words, the device profile check, the mode
+ * fallback, the timeout retries. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -129,6 +130,7 @@ static rt_co_node_t node_of(rt_co_pdo_mapping_t mapping) {
     rt_co_node_t n;
     memset(&n, 0, sizeof n);
     n.name = "io";
+    n.profile = 401;
     n.node_id = NODE;
     n.hb_producer_s = 0.1;
     n.pdo_mapping = mapping;
@@ -310,6 +312,22 @@ static void test_a_silent_node_is_asked_three_times(void **st) {
     assert_string_equal(text, "SDO 0x1017:0 of io (node 3) failed: abort 0x05040000");
 }
 
+static void test_a_device_of_another_profile_fails_naming_both(void **st) {
+    (void)st;
+    static server_t s;
+    static rt_co_boot_t b;
+    dictionary(&s, 0, 0, 0);
+    put(&s, 0x1000, 0, 0x00020192u, 0); /* a CiA 402 drive at the I/O module's ID */
+    const rt_co_node_t n = node_of(RT_CO_PDO_MAPPING_WRITE);
+    rt_co_boot_plan(&b, &n, 0, 0);
+    assert_int_equal(run(&b, &s), RT_CO_BOOT_FAILED);
+    char text[256];
+    (void)rt_co_boot_fault_text(&b, &n, text, sizeof text);
+    assert_string_equal(text, "device type 0x1000 of io (node 3): found 0x00020192 (profile 402), expected profile "
+                              "CiA 401 in bits 0-15");
+    assert_int_equal(s.n_log, 2); /* nothing written after it */
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_the_mapping_is_written_in_cia301_order),
@@ -319,6 +337,7 @@ int main(void) {
         cmocka_unit_test(test_a_refused_communication_parameter_fails_with_its_abort),
         cmocka_unit_test(test_the_mode_falls_back_when_refused_or_not_shown),
         cmocka_unit_test(test_a_silent_node_is_asked_three_times),
+        cmocka_unit_test(test_a_device_of_another_profile_fails_naming_both),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
