@@ -81,7 +81,9 @@ typedef struct {
 /* Plan the configuration of `node` (loaded by rt_canopen_config_load;
  * node->profile the CiA profile 0x1000 must show, 0 for any);
  * mode / mode_fallback the drive's modes of operation (rt_co_mode_t), 0 for
- * a node without. O(steps). b and node must not be NULL. */
+ * a node without. O(steps). b and node must not be NULL; node within the
+ * loader's limits (RT_CO_PDOS_MAX PDOs a direction, RT_CO_MAP_ENTRIES_MAX
+ * entries a PDO), which RT_CO_BOOT_STEPS_MAX is sized for. */
 void rt_co_boot_plan(rt_co_boot_t *b, const rt_co_node_t *node, int mode, int mode_fallback);
 
 /* Advance with the node's SDO client `sdo` (idle or owned by this plan; its
