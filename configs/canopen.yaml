@@ -34,6 +34,7 @@
 # and, where the node refuses a mapping write (SDO abort), reads it back
 # instead; `fixed` only reads it back. A mapping read back must equal the
 # one here, else the start-up fails naming node, PDO, found and expected.
+# The node's PDOs 1..4 not listed here are set not valid (COB-ID bit 31).
 # Per PDO `transmission_type` (default 1): TPDOs 1 (every SYNC: the
 # driver's freshness check counts on it), RPDOs 0..240 (applied at the next
 # SYNC) or 254/255 (applied on reception).

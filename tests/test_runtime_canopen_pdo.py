@@ -36,7 +36,7 @@ from svsdp.canopen.ptybus import PtyPair, slcan_frames  # noqa: E402
 
 EMULATORS_YAML = pathlib.Path(__file__).parent / "data" / "canopen-emulators.yaml"
 PERIOD_S = 0.005
-RUN_S = 2.0          # boot and configuration (0.3 to 0.6 s from reset to start measured), then cycles
+RUN_S = 2.0          # boot and configuration (0.32 to 0.84 s from reset to start measured), then cycles
 COB_ID_NOT_VALID = 0x80000000
 
 
@@ -127,12 +127,33 @@ def pdo_objects(emulator, rx: bool, n: int):
             [emulator.get_raw(comm + 0x200, k) for k in range(1, count + 1)])
 
 
+EDS = {"drive": "drive-cia402.eds", "position": "position-cia406.eds", "io": "analog-io-cia401.eds"}
+NODE_IDS = {"drive": 1, "position": 2, "io": 3}
+
+
+def unlisted_valid_by_default(doc) -> int:
+    """PDOs 1..4 the file does not list whose EDS default COB-ID is valid (bit 31 clear)."""
+    count = 0
+    for name, eds in EDS.items():
+        od = canopen.import_od(str(eds_path(eds)), NODE_IDS[name])
+        for base, key in ((0x1400, "rpdo"), (0x1800, "tpdo")):
+            for n in range(len(doc["nodes"][name].get(key, [])), 4):
+                if base + n in od and not od[base + n][1].default & COB_ID_NOT_VALID:
+                    count += 1
+    return count
+
+
 def assert_dictionaries_hold(bus, doc):
     for name, emulator in bus.nodes.items():
         for rx, key in ((True, "rpdo"), (False, "tpdo")):
-            for n, pdo in enumerate(doc["nodes"][name].get(key, [])):
+            pdos = doc["nodes"][name].get(key, [])
+            for n, pdo in enumerate(pdos):
                 assert pdo_objects(emulator, rx, n) == (pdo["cob_id"], pdo.get("transmission_type", 1),
                                                         [entry_word(e) for e in pdo["map"]]), (name, key, n)
+            for n in range(len(pdos), 4):                         # the unlisted ones: not valid
+                comm = (0x1400 if rx else 0x1800) + n
+                if comm in emulator.node.object_dictionary:
+                    assert emulator.get_raw(comm, 1) & COB_ID_NOT_VALID, (name, key, n)
 
 
 def test_the_start_up_writes_every_pdo_mapping_in_cia301_order(bus):
@@ -145,7 +166,9 @@ def test_the_start_up_writes_every_pdo_mapping_in_cia301_order(bus):
     summary, stderr = bus.run(doc)
     status = summary["io_status"]
     assert "phase run" in status, status
-    assert "pdo maps written 6 read back 0" in status, status        # 1 + 2 drive, 1 encoder, 1 + 1 I/O
+    unlisted = unlisted_valid_by_default(doc)
+    assert unlisted >= 1                                              # the drive's RPDO2 (0x301)
+    assert f"pdo maps written 6 read back 0, unlisted disabled {unlisted}" in status, status  # 1+2, 1, 1+1
     assert all(not n.sdo_aborts for n in bus.nodes.values()), {k: n.sdo_aborts for k, n in bus.nodes.items()}
     assert_dictionaries_hold(bus, doc)
 
@@ -208,7 +231,8 @@ def test_a_refused_mapping_write_falls_back_to_the_read_back_and_passes_when_equ
     summary, stderr = fixed_bus.run(doc)
     status = summary["io_status"]
     assert "phase run" in status, status
-    assert "pdo maps written 3 read back 3" in status, status    # the drive's 3 read back, 3 of the others
+    assert f"pdo maps written 3 read back 3, unlisted disabled {unlisted_valid_by_default(doc)}" in status, \
+        status                                                   # the drive's 3 read back, 3 of the others
     refused = refusals(fixed_bus, 1)
     assert {(0x1600, 0, 0x06010002), (0x1A00, 0, 0x06010002), (0x1A01, 0, 0x06010002)} <= set(refused), refused
     assert all(code == 0x06010002 and (0x1600 <= index < 0x1800 or 0x1A00 <= index < 0x1C00)

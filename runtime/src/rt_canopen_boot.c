@@ -18,7 +18,9 @@ enum {
     K_PDO_DISABLE,   /* the first step of a PDO */
     K_MAP_WRITE,     /* a refusal switches the PDO to the read-back */
     K_MAP_READ,      /* only when the PDO is read back: must equal value */
-    K_PDO_ENABLE     /* the last step of a PDO */
+    K_PDO_ENABLE,    /* the last step of a PDO */
+    K_UNUSED_READ,   /* the COB-ID of a PDO the file does not list (a refusal: the node lacks it) */
+    K_UNUSED_DISABLE /* ... set not valid unless it is (a refusal: counted, left valid) */
 };
 
 static void add(rt_co_boot_t *b, int kind, uint16_t index, uint8_t sub, uint8_t len, uint32_t value, uint8_t pdo) {
@@ -53,6 +55,14 @@ static void plan_pdo(rt_co_boot_t *b, const rt_co_pdo_t *p, int rx, size_t n) {
     add(b, K_PDO_ENABLE, comm, 1, 4, p->cob_id, label);
 }
 
+/* PDO n+1 the file does not list: read its COB-ID, then set bit 31. */
+static void plan_unused(rt_co_boot_t *b, int rx, size_t n) {
+    const uint16_t comm = (uint16_t)((rx ? 0x1400u : 0x1800u) + n);
+    const uint8_t label = (uint8_t)((rx ? 1u : 5u) + n);
+    add(b, K_UNUSED_READ, comm, 1, 0, 0, label);
+    add(b, K_UNUSED_DISABLE, comm, 1, 4, 0, label);
+}
+
 void rt_co_boot_plan(rt_co_boot_t *b, const rt_co_node_t *node, int mode, int mode_fallback) {
     memset(b, 0, sizeof *b);
     b->fixed = node->pdo_mapping == RT_CO_PDO_MAPPING_FIXED;
@@ -61,10 +71,18 @@ void rt_co_boot_plan(rt_co_boot_t *b, const rt_co_node_t *node, int mode, int mo
     b->profile = node->profile;
     add(b, K_WRITE, 0x1017, 0, 2, (uint32_t)lround(node->hb_producer_s * 1e3), 0);
     add(b, K_DEVICE_TYPE, 0x1000, 0, 0, 0, 0);
-    for (size_t p = 0; p < node->n_rpdo; p++)
-        plan_pdo(b, &node->rpdo[p], 1, p);
-    for (size_t p = 0; p < node->n_tpdo; p++)
-        plan_pdo(b, &node->tpdo[p], 0, p);
+    for (size_t p = 0; p < RT_CO_PDOS_MAX; p++) {
+        if (p < node->n_rpdo)
+            plan_pdo(b, &node->rpdo[p], 1, p);
+        else
+            plan_unused(b, 1, p);
+    }
+    for (size_t p = 0; p < RT_CO_PDOS_MAX; p++) {
+        if (p < node->n_tpdo)
+            plan_pdo(b, &node->tpdo[p], 0, p);
+        else
+            plan_unused(b, 0, p);
+    }
     if (mode != 0) {
         add(b, K_MODE, 0x6060, 0, 1, (uint32_t)(uint8_t)mode, 0);
         add(b, K_MODE_DISPLAY, 0x6061, 0, 0, (uint32_t)(uint8_t)mode, 0);
@@ -143,6 +161,14 @@ rt_co_boot_result_t rt_co_boot_advance(rt_co_boot_t *b, co_sdo_client_t *sdo, ui
             b->retries = 0;
             return RT_CO_BOOT_BUSY;
         }
+        if (sdo->abort_by_server && (s->kind == K_UNUSED_READ || s->kind == K_UNUSED_DISABLE)) {
+            if (s->kind == K_UNUSED_READ)
+                next(b); /* no such PDO: nothing to disable */
+            else
+                b->pdos_left_valid++;
+            next(b);
+            return b->step >= b->n_steps ? RT_CO_BOOT_DONE : RT_CO_BOOT_BUSY;
+        }
         if (s->kind == K_MODE && b->mode != b->mode_fallback) {
             try_fallback(b);
             return RT_CO_BOOT_BUSY;
@@ -178,6 +204,16 @@ rt_co_boot_result_t rt_co_boot_advance(rt_co_boot_t *b, co_sdo_client_t *sdo, ui
             b->pdos_read_back++;
         else
             b->pdos_written++;
+        break;
+    case K_UNUSED_READ:
+        if (got & COB_ID_NOT_VALID) {
+            next(b); /* not valid already */
+        } else {
+            b->steps[b->step + 1].value = got | COB_ID_NOT_VALID;
+        }
+        break;
+    case K_UNUSED_DISABLE:
+        b->pdos_disabled++;
         break;
     default:
         break;

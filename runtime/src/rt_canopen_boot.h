@@ -18,6 +18,11 @@
  *   mapping. In `write` mode a mapping write the node refuses (any SDO abort
  *   of the server: 0x06010002 read only, 0x06040041 not mappable, ...)
  *   switches that PDO to the same read-back;
+ *   every PDO 1..RT_CO_PDOS_MAX of either direction the file does not list:
+ *     comm:1 read; when valid, written back with bit 31 set (not valid), so
+ *     no default PDO of the node sends or is taken unknown to the master;
+ *     a refused read (the node lacks the PDO) skips it, a refused write
+ *     leaves it valid (counted in pdos_left_valid, not a fault);
  *   the drive (mode given): 0x6060:0 = the mode, 0x6061:0 read back; when
  *   0x6060 is refused or 0x6061 differs, both again with the fallback mode.
  * A read-back that differs, a refused write other than a mapping write, and
@@ -34,7 +39,8 @@
 #include "rt_canopen_config.h"
 
 #define RT_CO_BOOT_RETRIES 2     /* a transfer that timed out (no answer) is tried again this many times */
-/* 4 steps of the node and the mode, per PDO 6 + 2 x entries (writes and read-backs) */
+/* 4 steps of the node and the mode, per PDO 6 + 2 x entries (writes and
+ * read-backs), 2 for one the file does not list */
 #define RT_CO_BOOT_STEPS_MAX (4 + 2 * RT_CO_PDOS_MAX * (6 + 2 * RT_CO_MAP_ENTRIES_MAX))
 
 typedef enum { RT_CO_BOOT_BUSY = 0, RT_CO_BOOT_DONE = 1, RT_CO_BOOT_FAILED = 2 } rt_co_boot_result_t;
@@ -70,6 +76,8 @@ typedef struct {
     uint32_t device_type;        /* 0x1000 as read */
     unsigned pdos_written;       /* PDOs whose mapping was written */
     unsigned pdos_read_back;     /* PDOs whose mapping was read back and found equal */
+    unsigned pdos_disabled;      /* PDOs the file does not list, found valid and set not valid */
+    unsigned pdos_left_valid;    /* ... found valid, the write refused */
     rt_co_boot_fault_t fault;
     uint16_t fault_index;
     uint8_t fault_subindex;

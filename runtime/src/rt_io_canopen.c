@@ -17,7 +17,8 @@
  *           producer time; read 0x1000; every configured PDO's mapping
  *           written in CiA 301's order (or read back: pdo_mapping fixed, or
  *           a refused mapping write) with its transmission type and COB-ID;
- *           the drive's 0x6060 / 0x6061 with the fallback mode. A fault
+ *           the PDOs it does not list set not valid; the drive's 0x6060 /
+ *           0x6061 with the fallback mode. A fault
  *           (a refused SDO, a timeout RT_CO_SDO_TIMEOUT_US per response
  *           tried RT_CO_BOOT_RETRIES times more, a mapping read back that
  *           differs) names the node, the object, what was found and
@@ -134,7 +135,7 @@ typedef struct {
     atomic_uint shown_lost;
     atomic_uint shown_sdo_fail;  /* role + 1 of the node whose configuration failed, 0 none (release) */
     char fault_text[256];        /* its fault: written once before shown_sdo_fail */
-    atomic_uint shown_pdos_written, shown_pdos_read_back;
+    atomic_uint shown_pdos_written, shown_pdos_read_back, shown_pdos_disabled, shown_pdos_left_valid;
     atomic_uint shown_emcy_node, shown_emcy_code;
     atomic_int shown_402;
     atomic_int shown_mode;
@@ -402,7 +403,7 @@ static void handle_pdo(co_ctx_t *x, const co_frame_t *f, int64_t now_ns) {
 static void advance_sdo(co_ctx_t *x, int64_t now_ns, co_frame_t *tx, size_t *ntx) {
     const uint64_t now_us = (uint64_t)(now_ns / 1000);
     int all_done = 1;
-    unsigned written = 0, read_back = 0;
+    unsigned written = 0, read_back = 0, disabled = 0, left_valid = 0;
     for (int r = 0; r < RT_CO_NODES && x->phase == PH_SDO; r++) {
         node_t *n = &x->node[r];
         if (!n->configured) {
@@ -416,12 +417,16 @@ static void advance_sdo(co_ctx_t *x, int64_t now_ns, co_frame_t *tx, size_t *ntx
         }
         written += n->boot.pdos_written;
         read_back += n->boot.pdos_read_back;
+        disabled += n->boot.pdos_disabled;
+        left_valid += n->boot.pdos_left_valid;
     }
     if (x->node[RT_CO_DRIVE].boot.mode != 0)
         x->mode = x->node[RT_CO_DRIVE].boot.mode;
     atomic_store_explicit(&x->shown_mode, x->mode, memory_order_relaxed);
     atomic_store_explicit(&x->shown_pdos_written, written, memory_order_relaxed);
     atomic_store_explicit(&x->shown_pdos_read_back, read_back, memory_order_relaxed);
+    atomic_store_explicit(&x->shown_pdos_disabled, disabled, memory_order_relaxed);
+    atomic_store_explicit(&x->shown_pdos_left_valid, left_valid, memory_order_relaxed);
     if (all_done && x->phase == PH_SDO) {
         x->nmt_pending = CO_NMT_START;
         enter(x, PH_START, now_ns);
@@ -641,10 +646,15 @@ static void co_status(void *ctx, char *buf, size_t n) {
                               RT_CO_BOOT_TIMEOUT_S, miss);
     if (sdo)
         k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; %s", x->fault_text);
-    if (ph >= PH_START && ph != PH_FAILED)
-        k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; pdo maps written %u read back %u",
+    if (ph >= PH_START && ph != PH_FAILED) {
+        k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; pdo maps written %u read back %u, unlisted disabled %u",
                               atomic_load_explicit(&x->shown_pdos_written, memory_order_relaxed),
-                              atomic_load_explicit(&x->shown_pdos_read_back, memory_order_relaxed));
+                              atomic_load_explicit(&x->shown_pdos_read_back, memory_order_relaxed),
+                              atomic_load_explicit(&x->shown_pdos_disabled, memory_order_relaxed));
+        const unsigned left = atomic_load_explicit(&x->shown_pdos_left_valid, memory_order_relaxed);
+        if (left)
+            k += (size_t)snprintf(buf + k, k < n ? n - k : 0, " (%u left valid: refused)", left);
+    }
     if (lost)
         k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; heartbeat lost or not operational: %s", lst);
     k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; drive %s, mode %d; emcy %llu",

@@ -3,7 +3,8 @@
  * dictionary with read-only entries, refusals and silence on request):
  * the writes in CiA 301's order with the values worked out here by hand,
  * the read-back when a mapping write is refused or the mapping is fixed,
- * the faults and their words, the device profile check, the mode
+ * the faults and their words, the device profile check, the PDOs the
+ * file does not list set not valid, the mode
  * fallback, the timeout retries. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -288,9 +289,32 @@ static void test_the_mode_falls_back_when_refused_or_not_shown(void **st) {
     char text[256];
     (void)rt_co_boot_fault_text(&b, &n, text, sizeof text);
     assert_string_equal(text, "modes of operation display 0x6061 of io (node 3): found 0, expected 3");
-    static const int want[][4] = {{1, 0x1017, 0, 100}, {0, 0x1000, 0, 0x000C0191}, {1, 0x6060, 0, 9},
-                                  {0, 0x6061, 0, 0}, {1, 0x6060, 0, 3}, {0, 0x6061, 0, 0}};
+    static const int want[][4] = {{1, 0x1017, 0, 100}, {0, 0x1000, 0, 0x000C0191},
+                                  {0, 0x1400, 1, 0x203}, {1, 0x1400, 1, (int)0x80000203u}, /* unlisted */
+                                  {0, 0x1800, 1, 0x183}, {1, 0x1800, 1, (int)0x80000183u},
+                                  {1, 0x6060, 0, 9}, {0, 0x6061, 0, 0}, {1, 0x6060, 0, 3}, {0, 0x6061, 0, 0}};
     expect_log(&s, want, (int)(sizeof want / sizeof want[0]));
+}
+
+static void test_unlisted_pdos_are_set_not_valid(void **st) {
+    (void)st;
+    static server_t s;
+    static rt_co_boot_t b;
+    rt_co_node_t n = node_of(RT_CO_PDO_MAPPING_WRITE);
+    n.n_rpdo = 0;                              /* RPDO1 valid on the node: disabled */
+    dictionary(&s, 0, 0x60400010u, 0x606C0020u);
+    put(&s, 0x1801, 1, 0x80000283u, 0);        /* TPDO2 not valid already: left alone */
+    put(&s, 0x1802, 1, 0x383, 0x06010002u);    /* TPDO3 valid, its COB-ID read only: left valid */
+    rt_co_boot_plan(&b, &n, 0, 0);             /* RPDO2..4, TPDO4: no such objects */
+    assert_int_equal(run(&b, &s), RT_CO_BOOT_DONE);
+    assert_int_equal(b.pdos_disabled, 1);
+    assert_int_equal(b.pdos_left_valid, 1);
+    assert_int_equal(b.pdos_written, 1);
+    assert_int_equal(find(&s, 0x1400, 1)->value, 0x80000203u);
+    assert_int_equal(find(&s, 0x1801, 1)->value, 0x80000283u);
+    assert_int_equal(find(&s, 0x1802, 1)->value, 0x383u);
+    for (int i = 0; i < s.n_log; i++)
+        assert_false(s.log[i].write && s.log[i].index == 0x1801);
 }
 
 static void test_a_silent_node_is_asked_three_times(void **st) {
@@ -337,6 +361,7 @@ int main(void) {
         cmocka_unit_test(test_a_refused_communication_parameter_fails_with_its_abort),
         cmocka_unit_test(test_the_mode_falls_back_when_refused_or_not_shown),
         cmocka_unit_test(test_a_silent_node_is_asked_three_times),
+        cmocka_unit_test(test_unlisted_pdos_are_set_not_valid),
         cmocka_unit_test(test_a_device_of_another_profile_fails_naming_both),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
