@@ -70,6 +70,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     svsdp_scm_init(&s->scm);
     s->hold_x_m = x0;
     s->resume_target_m = x0;
+    s->move_limits = p->trajectory;
     start_dither(p, s, x0);
     s->last_x_ref_m = x0;
     s->last_wm_ref_radps = SVSDP_R(0.0);
@@ -125,11 +126,34 @@ static void plan_dither_stroke(const svsdp_controller_params_t *p, svsdp_control
     }
 }
 
+/* A MOVE's own limits (0: the params'); 0 when one is out of range. */
+static int read_move_limits(const svsdp_controller_params_t *p, const svsdp_controller_inputs_t *in,
+                            svsdp_trajectory_params_t *limits) {
+    const svsdp_real asked[3] = {in->move_v_max_mps, in->move_a_max_mps2, in->move_j_max_mps3};
+    svsdp_real *const limit[3] = {&limits->v_max_mps, &limits->a_max_mps2, &limits->j_max_mps3};
+    *limits = p->trajectory;
+    for (int i = 0; i < 3; ++i) {
+        if (!(asked[i] >= SVSDP_R(0.0) && asked[i] <= *limit[i])) {
+            return 0; /* also NaN */
+        }
+        if (asked[i] > SVSDP_R(0.0)) {
+            *limit[i] = asked[i];
+        }
+    }
+    return 1;
+}
+
 /* Requests that touch the trajectory, applied after the supervisor accepted. */
 static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
                                       const svsdp_controller_inputs_t *in, unsigned present) {
     if (in->request == SVSDP_REQUEST_RESUME && s->supervisor.state == SVSDP_STATE_HOLD && s->trajectory.moving) {
         return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* the stop of the HOLD is still running */
+    }
+    if (in->request == SVSDP_REQUEST_MOVE && s->supervisor.state == SVSDP_STATE_READY && svsdp_finite(in->target_m)) {
+        svsdp_trajectory_params_t limits;
+        if (!read_move_limits(p, in, &limits)) {
+            return SVSDP_REFUSAL_MOVE_LIMIT_INVALID;
+        }
     }
     const svsdp_refusal_t refusal =
         svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, in->target_m, in->stale, present);
@@ -147,7 +171,8 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
         break;
     case SVSDP_REQUEST_MOVE:
         s->resume_target_m = in->target_m;
-        (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, in->target_m);
+        (void)read_move_limits(p, in, &s->move_limits); /* checked above */
+        (void)svsdp_trajectory_start(&s->move_limits, &s->trajectory, in->target_m);
         break;
     case SVSDP_REQUEST_HOLD:
         (void)svsdp_trajectory_stop(&p->trajectory, &s->trajectory);
@@ -158,7 +183,7 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
             s->hold_timer_s = SVSDP_R(0.0);
         } else {
             s->hold_phase = SVSDP_HOLD_PHASE_OFF;
-            (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, s->resume_target_m);
+            (void)svsdp_trajectory_start(&s->move_limits, &s->trajectory, s->resume_target_m);
         }
         break;
     default:
@@ -235,7 +260,7 @@ static void advance_hold(const svsdp_controller_params_t *p, svsdp_controller_st
         s->hold_timer_s += dt_s;
         if (s->hold_timer_s >= p->hold_valve_settle_s) {
             s->hold_phase = SVSDP_HOLD_PHASE_OFF;
-            (void)svsdp_trajectory_start(&p->trajectory, &s->trajectory, s->resume_target_m);
+            (void)svsdp_trajectory_start(&s->move_limits, &s->trajectory, s->resume_target_m);
         }
         break;
     default:

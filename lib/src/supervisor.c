@@ -466,7 +466,8 @@ const char *svsdp_request_name(int request) {
 const char *svsdp_refusal_name(int refusal) {
     static const char *const names[SVSDP_REFUSAL_COUNT] = {
         "NONE",     "NOT_IN_THIS_STATE", "FAULT_PRESENT",    "TARGET_INVALID",
-        "UNKNOWN_REQUEST", "IN_FAULT",   "INPUTS_NOT_READY", "TARGET_BEYOND_LIMIT"};
+        "UNKNOWN_REQUEST", "IN_FAULT",   "INPUTS_NOT_READY", "TARGET_BEYOND_LIMIT",
+        "MOVE_LIMIT_INVALID"};
     return (refusal >= 0 && refusal < SVSDP_REFUSAL_COUNT) ? names[refusal] : "?";
 }
 

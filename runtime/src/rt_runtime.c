@@ -380,6 +380,7 @@ void rt_run(rt_runtime_t *rt) {
         cin.dt_s = cfg->period_s;
         cin.request = (int32_t)req.request;
         cin.target_m = req.target_m;
+        cin.move_v_max_mps = cin.move_a_max_mps2 = cin.move_j_max_mps3 = 0.0; /* the configured limits */
         cin.stale = rt->in.stale;
         cin.held = rt->in.held;
         cin.drive_status = rt->in.drive_status;

@@ -104,6 +104,7 @@ typedef struct {
     svsdp_supervisor_state_t supervisor;
     svsdp_real hold_x_m;                 /* position reference when not tracking */
     svsdp_real resume_target_m;          /* target of the move a HOLD interrupted */
+    svsdp_trajectory_params_t move_limits; /* the trajectory's limits for the last MOVE (RESUME too) */
     svsdp_real dither_center_m;          /* PRESSURIZING: the strokes' centre (the position at ENABLE) */
     svsdp_real dither_amplitude_m;       /* ... their amplitude */
     svsdp_real dither_deficit_Pa;        /* ... max(pset - pA, pset - pB) two strokes ago; < 0: none yet */
@@ -123,6 +124,9 @@ typedef struct {
     svsdp_real dt_s;                         /* time since the last step, > 0 */
     int32_t request;                         /* svsdp_request_t: SVSDP_REQUEST_NONE most cycles */
     svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
+    /* for SVSDP_REQUEST_MOVE: this move's limits, each in [0, the params'
+     * trajectory limit]; 0: the params' limit (zeroed inputs move as before) */
+    svsdp_real move_v_max_mps, move_a_max_mps2, move_j_max_mps3;
     unsigned stale;                          /* SVSDP_STALE_*: measurements not (yet) fresh */
     unsigned held;                           /* SVSDP_STALE_* bits: not refreshed this cycle, within the timeout */
     unsigned drive_status;                   /* SVSDP_DRIVE_*: the drive's enabled and fault bits */
@@ -172,7 +176,10 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *params, svsdp_s
  * position when that is not finite), v_ref_mps = a_ref_mps2 = pH_ref_Pa =
  * kad_m3psPa = 0, pL_Pa, pH_Pa and h from W2 at the hold position with zero
  * pressures, pL_load_Pa the motion's estimate. A NaN target_m is read only
- * with a MOVE, which it makes refused (TARGET_INVALID). RESUME is
+ * with a MOVE, which it makes refused (TARGET_INVALID); the move limits are
+ * read only with a MOVE too: one that is negative, NaN/inf or above the
+ * params' trajectory limit makes it refused (MOVE_LIMIT_INVALID), never
+ * clamped. A RESUME replans with the interrupted move's limits. RESUME is
  * refused (NOT_IN_THIS_STATE) while the stop of a HOLD is still running.
  * The monitors (svsdp/supervisor.h) get the drive's speed and status, the
  * last cycle's speed reference and the piston speed the pump flow implies,

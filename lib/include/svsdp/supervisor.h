@@ -81,9 +81,10 @@ typedef enum {
     SVSDP_REFUSAL_UNKNOWN_REQUEST = 4,
     SVSDP_REFUSAL_IN_FAULT = 5,        /* a request other than a stop or RESET_FAULT while in FAULT */
     SVSDP_REFUSAL_INPUTS_NOT_READY = 6,  /* a measurement has not arrived or is stale */
-    SVSDP_REFUSAL_TARGET_BEYOND_LIMIT = 7 /* outside the software end limits */
+    SVSDP_REFUSAL_TARGET_BEYOND_LIMIT = 7, /* outside the software end limits */
+    SVSDP_REFUSAL_MOVE_LIMIT_INVALID = 8   /* a MOVE's own speed/acceleration/jerk limit out of range (controller) */
 } svsdp_refusal_t;
-#define SVSDP_REFUSAL_COUNT 8
+#define SVSDP_REFUSAL_COUNT 9
 
 enum {
     SVSDP_FAULT_SENSOR_INVALID = 1,    /* a NaN/inf measurement */
