@@ -139,7 +139,7 @@ $(BUILD)/obj/$(1)-san/%.o: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $$(dir $$@)
 	$(CC) $(LIB_WARN) -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
-$(BUILD)/lib-tests/$(1)/%: lib/tests/%.c $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) $(LIB_HDR) lib/tests/check.h \
+$(BUILD)/lib-tests/$(1)/%: lib/tests/%.c $(patsubst lib/src/%.c,$(BUILD)/obj/$(1)-san/%.o,$(LIB_SRC)) $(LIB_HDR) $(wildcard lib/tests/*.h) \
 		$(LIB_FIELDS)
 	@mkdir -p $$(dir $$@)
 	$(CC) $(LIB_WARN) -Wno-conversion -O1 -g $(SANITIZE) $(call real_flag,$(1)) -Ilib/include -Ilib/tests -I$(dir $(LIB_FIELDS)) \
