@@ -36,6 +36,15 @@ def record_inputs(tmp: pathlib.Path):
     return len(log)
 
 
+def instructions(args, function, n):
+    """Instructions per cycle in `function` (callgrind, deterministic)."""
+    with tempfile.TemporaryDirectory() as folder:
+        out = pathlib.Path(folder) / "callgrind.out"
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                        f"--toggle-collect={function}", *args], capture_output=True, text=True, check=True)
+        return int(re.search(r"^summary:\s+(\d+)", out.read_text(), re.M).group(1)) / n
+
+
 def main():
     with tempfile.TemporaryDirectory() as folder:
         tmp = pathlib.Path(folder)
@@ -45,14 +54,16 @@ def main():
                      for _ in range(5)), key=lambda s: float(re.search(r"ns_per_step (\S+)", s).group(1)))
         ns = float(re.search(r"ns_per_step (\S+)", timed).group(1))
         size = int(re.search(r"sizeof_state (\d+)", timed).group(1))
-        out = tmp / "callgrind.out"
-        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                        "--toggle-collect=svsdp_controller_step", *args, "1"],
-                       capture_output=True, text=True, check=True)
-        total = int(re.search(r"^summary:\s+(\d+)", out.read_text(), re.M).group(1))
+        raw = instructions(args + ["1", "raw"], "svsdp_controller_step", n)
+        plc = instructions(args + ["1", "plcopen"], "plc_cycle", n)
+        sums = [re.search(r"checksum (\S+)", subprocess.run(args + ["1", mode], capture_output=True, text=True,
+                                                            check=True).stdout).group(1) for mode in ("raw", "plcopen")]
     print(f"controller benchmark: fig9-tracking replay, {n} cycles")
     print(f"  host: {ns:8.1f} ns per svsdp_controller_step (best of 5 x 20 replays)")
-    print(f"  host: {total / n:8.0f} instructions per step (callgrind, deterministic)   target <= 2000")
+    print(f"  host: {raw:8.0f} instructions per step (callgrind, deterministic)   target <= 1600")
+    print(f"  host: {plc:8.0f} instructions per cycle through the PLCopen layer (MC_Power + MC_MoveAbsolute")
+    print(f"        + MC_ReadStatus + svsdp_mc_axis_step): the layer {plc - raw:.0f}   target <= 1600 in all")
+    print(f"        same speed commands as the raw replay: {'yes' if sums[0] == sums[1] else 'NO ' + ' vs '.join(sums)}")
     print(f"  sizeof(svsdp_controller_state_t) = {size} bytes                          target <= 1024")
 
 

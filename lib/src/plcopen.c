@@ -84,12 +84,12 @@ static void abort_motion(svsdp_mc_axis_t *ax) {
 /* What the axis step asked the controller for, to route its refusal. */
 enum { ISSUED_NONE, ISSUED_ENABLE, ISSUED_RESET, ISSUED_MOVE };
 
-void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax, const svsdp_controller_inputs_t *in,
+void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax, svsdp_controller_inputs_t *in,
                         svsdp_controller_outputs_t *out) {
-    svsdp_controller_inputs_t cin = *in;
-    cin.request = SVSDP_REQUEST_NONE;
-    cin.target_m = SVSDP_R(0.0);
-    cin.move_v_max_mps = cin.move_a_max_mps2 = cin.move_j_max_mps3 = SVSDP_R(0.0);
+    /* the request fields are the axis's: written in place (a copy would cost more than the rest) */
+    in->request = SVSDP_REQUEST_NONE;
+    in->target_m = SVSDP_R(0.0);
+    in->move_v_max_mps = in->move_a_max_mps2 = in->move_j_max_mps3 = SVSDP_R(0.0);
     const int32_t st = ax->ctrl_state;
     int issued = ISSUED_NONE;
     if (!ax->power_enable) {
@@ -99,15 +99,15 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
         ax->power_error_id = 0u;
     }
     if (!ax->power_enable && st != SVSDP_STATE_DISABLED && (st != SVSDP_STATE_FAULT || ax->drive_enabled)) {
-        cin.request = SVSDP_REQUEST_DISABLE;
+        in->request = SVSDP_REQUEST_DISABLE;
     } else if (ax->stop_phase == SVSDP_MC_PHASE_PREPARING) {
-        cin.request = SVSDP_REQUEST_STOP;
+        in->request = SVSDP_REQUEST_STOP;
         ax->stop_phase = SVSDP_MC_PHASE_RUNNING;
     } else if (ax->reset_phase == SVSDP_MC_PHASE_PREPARING && st == SVSDP_STATE_FAULT) {
-        cin.request = SVSDP_REQUEST_RESET_FAULT; /* a fault reaction's stop finishes first */
+        in->request = SVSDP_REQUEST_RESET_FAULT; /* a fault reaction's stop finishes first */
         issued = ISSUED_RESET;
     } else if (ax->power_enable && st == SVSDP_STATE_DISABLED) {
-        cin.request = SVSDP_REQUEST_ENABLE;
+        in->request = SVSDP_REQUEST_ENABLE;
         issued = ISSUED_ENABLE;
     } else if (ax->power_enable) {
         if (ax->pending.kind != SVSDP_MC_CMD_NONE) {
@@ -118,13 +118,13 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
         }
         if (ax->motion_phase == SVSDP_MC_PHASE_PREPARING) {
             if (st == SVSDP_STATE_TRACKING) {
-                cin.request = SVSDP_REQUEST_STOP; /* rest-to-rest: stop the running move first */
+                in->request = SVSDP_REQUEST_STOP; /* rest-to-rest: stop the running move first */
             } else if (st == SVSDP_STATE_READY && ax->motion.kind == SVSDP_MC_CMD_MOVE) {
-                cin.request = SVSDP_REQUEST_MOVE;
-                cin.target_m = ax->motion.position_m;
-                cin.move_v_max_mps = ax->motion.v_max_mps;
-                cin.move_a_max_mps2 = ax->motion.a_max_mps2;
-                cin.move_j_max_mps3 = ax->motion.j_max_mps3;
+                in->request = SVSDP_REQUEST_MOVE;
+                in->target_m = ax->motion.position_m;
+                in->move_v_max_mps = ax->motion.v_max_mps;
+                in->move_a_max_mps2 = ax->motion.a_max_mps2;
+                in->move_j_max_mps3 = ax->motion.j_max_mps3;
                 issued = ISSUED_MOVE;
             } else if (st == SVSDP_STATE_READY) {
                 ax->motion_phase = SVSDP_MC_PHASE_DONE; /* a halt at rest */
@@ -132,7 +132,7 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
         }
     }
 
-    svsdp_controller_step(p, &ax->controller, &cin, out);
+    svsdp_controller_step(p, &ax->controller, in, out);
 
     const int32_t now = out->state;
     const unsigned refused = out->refusal != SVSDP_REFUSAL_NONE ? (unsigned)SVSDP_MC_ERR_REFUSAL + (unsigned)out->refusal : 0u;

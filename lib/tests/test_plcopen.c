@@ -247,6 +247,7 @@ static void move_absolute_busy_active_done(void **unused) {
     rig.mva.execute = 1;
     cycle();
     assert_true(rig.mva.busy && !rig.mva.active); /* posted, not yet taken */
+    assert_true(rig.status.discrete_motion); /* the state changed with the post, before the step */
     assert_state(SVSDP_MC_STATE_DISCRETE_MOTION);
     cycle();
     assert_true(rig.mva.busy && rig.mva.active);
@@ -827,6 +828,25 @@ static void reset_outside_errorstop_is_done(void **unused) {
     assert_state(SVSDP_MC_STATE_STANDSTILL);
 }
 
+/* A NaN position measurement: MC_ReadActualPosition errs, the axis faults. */
+static void nan_position_reads_as_an_error(void **unused) {
+    (void)unused;
+    rig_init();
+    power_up();
+    rig.in.x_m = (svsdp_real)NAN;
+    rig.stale = 0u;
+    svsdp_mc_axis_step(&rig.p, &rig.ax, &rig.in, &rig.out);
+    svsdp_mc_read_actual_position(&rig.ax, &rig.pos);
+    svsdp_mc_read_axis_error(&rig.ax, &rig.err);
+    assert_true(rig.pos.error && !rig.pos.valid);
+    assert_int_equal(rig.pos.error_id, SVSDP_MC_ERR_POSITION);
+    assert_true((rig.err.axis_error_id & SVSDP_FAULT_SENSOR_INVALID) != 0u);
+    assert_state(SVSDP_MC_STATE_ERRORSTOP);
+    rig.pos.enable = 0;
+    svsdp_mc_read_actual_position(&rig.ax, &rig.pos);
+    assert_false(rig.pos.error || rig.pos.valid || rig.pos.busy);
+}
+
 /* The controller refuses a MOVE whose own limits are out of range. */
 static void controller_refuses_move_limits_out_of_range(void **unused) {
     (void)unused;
@@ -876,6 +896,7 @@ int main(void) {
         cmocka_unit_test(buffer_modes_other_than_aborting_are_refused),
         cmocka_unit_test(parameter_errors_have_their_error_id),
         cmocka_unit_test(reset_outside_errorstop_is_done),
+        cmocka_unit_test(nan_position_reads_as_an_error),
         cmocka_unit_test(controller_refuses_move_limits_out_of_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

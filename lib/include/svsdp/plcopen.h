@@ -273,11 +273,13 @@ typedef struct {
 int svsdp_mc_axis_init(const svsdp_controller_params_t *params, svsdp_mc_axis_t *axis, svsdp_real x0_m);
 
 /* One cycle after the blocks: one svsdp_controller_step with this cycle's
- * measurements from `in` (its request, target_m and move limits are
- * ignored: the axis sets them) and the arbitrated request; `out` gets the
- * controller's outputs (the actuator commands). Never fails. */
+ * measurements from `in` and the arbitrated request; `out` gets the
+ * controller's outputs (the actuator commands). `in` is in/out: the axis
+ * writes its request, target_m and move limits into it (what it asked the
+ * controller for this cycle: for logs), the rest it only reads. Never
+ * fails. */
 void svsdp_mc_axis_step(const svsdp_controller_params_t *params, svsdp_mc_axis_t *axis,
-                        const svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
+                        svsdp_controller_inputs_t *in, svsdp_controller_outputs_t *out);
 
 /* The PLCopen state now (svsdp_mc_state_t), including this cycle's posts. */
 int32_t svsdp_mc_axis_state(const svsdp_mc_axis_t *axis);
