@@ -39,8 +39,9 @@
  * new block Busy and Active), then starts. MC_Halt is that ramp on its own:
  * Done at rest (then Standstill); a move may abort it. MC_Stop is a STOP 2
  * that locks the axis (above). MC_Power.Enable FALSE is a DISABLE (STOP 0)
- * that aborts every command; TRUE issues ENABLE whenever the controller is
- * DISABLED (again after an MC_Reset), until it is accepted. A fault sets
+ * that aborts every command (an axis whose MC_Power is never called stays
+ * Disabled); TRUE issues ENABLE whenever the controller is DISABLED (again
+ * after an MC_Reset), until it is accepted. A fault sets
  * Error on the command in control, with ErrorID SVSDP_MC_ERR_FAULT + the
  * latched fault mask.
  *
@@ -65,9 +66,11 @@
  * `= {0}`); one instance drives one axis.
  *
  * The axis copies the trajectory and target limits from the params at
- * init: init it again if the params change. Cost: every block O(1), tens
- * of instructions; the axis step is one controller step and a few tens of
- * instructions more (`make bench`). No heap, no globals.
+ * init: init it again if the params change. Cost: every block O(1), 30 to
+ * 40 instructions; the axis step is one controller step and about 65
+ * instructions more (x86-64, gcc -O2: MC_Power + MC_MoveAbsolute +
+ * MC_ReadStatus + the axis step cost 208 instructions per cycle over the
+ * bare controller step, `make bench`). No heap, no globals.
  */
 #ifndef SVSDP_PLCOPEN_H
 #define SVSDP_PLCOPEN_H
