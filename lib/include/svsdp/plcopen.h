@@ -287,7 +287,9 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *params, svsdp_mc_axis_t
 /* The PLCopen state now (svsdp_mc_state_t), including this cycle's posts. */
 int32_t svsdp_mc_axis_state(const svsdp_mc_axis_t *axis);
 
-/* The blocks: one call per cycle each, before svsdp_mc_axis_step. */
+/* The blocks: one call per cycle each, before svsdp_mc_axis_step, on an
+ * initialised axis; no pointer may be NULL (not checked, like the steps').
+ * They cannot fail: a refused command is the block's Error and ErrorID. */
 void svsdp_mc_power(svsdp_mc_axis_t *axis, svsdp_mc_power_t *fb);
 void svsdp_mc_reset(svsdp_mc_axis_t *axis, svsdp_mc_reset_t *fb);
 void svsdp_mc_move_absolute(svsdp_mc_axis_t *axis, svsdp_mc_move_absolute_t *fb);
