@@ -53,7 +53,8 @@ static int in_progress(int32_t phase) {
     return phase == SVSDP_MC_PHASE_PREPARING || phase == SVSDP_MC_PHASE_RUNNING;
 }
 
-int32_t svsdp_mc_axis_state(const svsdp_mc_axis_t *ax) {
+/* (static: calls from this file inline it even in a -fPIC build) */
+static int32_t axis_state(const svsdp_mc_axis_t *ax) {
     const int32_t st = ax->ctrl_state;
     if (st == SVSDP_STATE_FAULT || ax->faults != 0u) {
         return SVSDP_MC_STATE_ERRORSTOP;
@@ -69,6 +70,10 @@ int32_t svsdp_mc_axis_state(const svsdp_mc_axis_t *ax) {
         return SVSDP_MC_STATE_DISCRETE_MOTION;
     }
     return SVSDP_MC_STATE_STANDSTILL;
+}
+
+int32_t svsdp_mc_axis_state(const svsdp_mc_axis_t *ax) {
+    return axis_state(ax);
 }
 
 /* Power off or MC_Stop: every motion command loses the axis (its block
@@ -205,7 +210,7 @@ static unsigned motion_refused(const svsdp_mc_axis_t *ax, int32_t buffer_mode) {
     if (buffer_mode != SVSDP_MC_ABORTING) {
         return SVSDP_MC_ERR_BUFFER_MODE;
     }
-    switch (svsdp_mc_axis_state(ax)) {
+    switch (axis_state(ax)) {
     case SVSDP_MC_STATE_ERRORSTOP:
         return SVSDP_MC_ERR_ERRORSTOP;
     case SVSDP_MC_STATE_DISABLED:
@@ -338,7 +343,7 @@ void svsdp_mc_stop(svsdp_mc_axis_t *ax, svsdp_mc_stop_t *fb) {
         st->phase = fb->execute ? FB_DONE : FB_IDLE;
     }
     if (exec_begin(st, fb->execute)) {
-        const int32_t state = svsdp_mc_axis_state(ax);
+        const int32_t state = axis_state(ax);
         unsigned why = state == SVSDP_MC_STATE_ERRORSTOP  ? (unsigned)SVSDP_MC_ERR_ERRORSTOP
                        : state == SVSDP_MC_STATE_DISABLED ? (unsigned)SVSDP_MC_ERR_DISABLED
                        : ax->stop_id != 0u                ? (unsigned)SVSDP_MC_ERR_STOP_ACTIVE
@@ -382,7 +387,7 @@ void svsdp_mc_stop(svsdp_mc_axis_t *ax, svsdp_mc_stop_t *fb) {
 void svsdp_mc_reset(svsdp_mc_axis_t *ax, svsdp_mc_reset_t *fb) {
     svsdp_mc_exec_state_t *st = &fb->st;
     if (exec_begin(st, fb->execute)) {
-        if (svsdp_mc_axis_state(ax) != SVSDP_MC_STATE_ERRORSTOP) {
+        if (axis_state(ax) != SVSDP_MC_STATE_ERRORSTOP) {
             st->phase = FB_DONE; /* nothing to reset */
         } else {
             ax->reset_id = st->id = new_id(ax);
@@ -393,7 +398,7 @@ void svsdp_mc_reset(svsdp_mc_axis_t *ax, svsdp_mc_reset_t *fb) {
     }
     if (st->phase == FB_BUSY) {
         if (ax->reset_id != st->id) { /* another MC_Reset instance took over: its outcome */
-            if (svsdp_mc_axis_state(ax) == SVSDP_MC_STATE_ERRORSTOP) {
+            if (axis_state(ax) == SVSDP_MC_STATE_ERRORSTOP) {
                 fail(st, &fb->error_id, SVSDP_MC_ERR_ERRORSTOP);
             } else {
                 st->phase = FB_DONE;
@@ -427,7 +432,7 @@ void svsdp_mc_power(svsdp_mc_axis_t *ax, svsdp_mc_power_t *fb) {
 
 void svsdp_mc_read_status(const svsdp_mc_axis_t *ax, svsdp_mc_read_status_t *fb) {
     const int on = fb->enable != 0;
-    const int32_t s = on ? svsdp_mc_axis_state(ax) : -1;
+    const int32_t s = on ? axis_state(ax) : -1;
     fb->valid = fb->busy = on;
     fb->error = 0;
     fb->error_id = 0u;
