@@ -8,6 +8,7 @@
 
 #include <string.h>
 
+#include "check.h"
 #include "svsdp/design.h"
 
 static inline void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t *tp) {
@@ -59,6 +60,13 @@ static inline void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t 
     t.stop2_faults = 0u;
     *mp = m;
     *tp = t;
+}
+
+static inline void bench_params(svsdp_controller_params_t *p) {
+    svsdp_design_model_t m;
+    svsdp_design_targets_t t;
+    bench_model(&m, &t);
+    assert_int_equal(svsdp_design(&m, &t, p, NULL), SVSDP_OK);
 }
 
 #endif

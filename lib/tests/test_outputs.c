@@ -11,9 +11,9 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "bench_model.h"
 #include "check.h"
 #include "svsdp_fields.h"
-#include "bench_model.h"
 
 #define SENTINEL_A 0xA5
 #define SENTINEL_B 0x5A
@@ -176,13 +176,6 @@ static int put_nan(const target_t *t, size_t nt, size_t k, char *fcase, size_t n
         assert_int_equal(init_call, SVSDP_OK);                                   \
         check_written(what, "init", fields_, &a_, &b_);                          \
     } while (0)
-
-static void bench_params(svsdp_controller_params_t *p) {
-    svsdp_design_model_t m;
-    svsdp_design_targets_t t;
-    bench_model(&m, &t);
-    assert_int_equal(svsdp_design(&m, &t, p, NULL), SVSDP_OK);
-}
 
 static svsdp_w2_t w2_at(const svsdp_controller_params_t *p, double x, double pA, double pB) {
     svsdp_w2_t g;

@@ -20,6 +20,7 @@
 #include "svsdp/limit.h"
 #include "svsdp/motion.h"
 #include "svsdp/pi.h"
+#include "svsdp/plcopen.h"
 #include "svsdp/supervisor.h"
 #include "svsdp/trajectory.h"
 #include "svsdp/valve.h"
