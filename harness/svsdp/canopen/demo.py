@@ -22,8 +22,11 @@ from .node import eds_path
 from .position import POSITION_UNIT_M, PositionSensor
 
 
-def build_rig(network, drive_id=5, position_id=6, io_id=7, with_plant=True, x0_m=0.35):
-    """The three emulators on ``network`` and, with_plant, the plant coupled to them."""
+def build_rig(network, drive_id=5, position_id=6, io_id=7, with_plant=True, x0_m=0.35,
+              pA0_Pa=None, pB0_Pa=None, period_s=0.005):
+    """The three emulators on ``network`` and, with_plant, the plant coupled
+    to them: at rest at ``x0_m`` with the chamber pressures (default tank
+    pressure), ``period_s`` of plant time per SYNC (the master's SYNC period)."""
     drive, pos, io = Drive(network, drive_id), PositionSensor(network, position_id), AnalogIO(network, io_id)
     coupling = None
     if with_plant:
@@ -32,8 +35,8 @@ def build_rig(network, drive_id=5, position_id=6, io_id=7, with_plant=True, x0_m
         from .cosim import PlantCoupling
         plant = Plant.from_yaml(paths.config_dir() / "plant.yaml")
         p0 = plant.params["fluid.tank_pressure"]
-        plant.reset(x0_m, p0, p0)
-        coupling = PlantCoupling(plant, drive, pos, io)
+        plant.reset(x0_m, p0 if pA0_Pa is None else pA0_Pa, p0 if pB0_Pa is None else pB0_Pa)
+        coupling = PlantCoupling(plant, drive, pos, io, period_s=period_s)
     return drive, pos, io, coupling
 
 
@@ -86,7 +89,8 @@ def main(argv=None) -> int:
     ap.add_argument("--drive-id", type=int, default=5)
     ap.add_argument("--position-id", type=int, default=6)
     ap.add_argument("--io-id", type=int, default=7)
-    ap.add_argument("--sync-ms", type=float, default=20.0, help="the demo master's SYNC period")
+    ap.add_argument("--sync-ms", type=float, default=20.0, help="the SYNC period: the demo master's, and with the plant its time per SYNC (--serve: the "
+                         "external master's)")
     ap.add_argument("--no-plant", action="store_true", help="the emulators without the simulated plant")
     ap.add_argument("--serve", action="store_true", help="the emulators only, until --duration or Ctrl-C")
     ap.add_argument("--duration", type=float, default=None, help="with --serve: seconds to run")
@@ -98,7 +102,7 @@ def main(argv=None) -> int:
     emulated.connect(**bus_args)
     master = None
     drive, pos, io, coupling = build_rig(emulated, args.drive_id, args.position_id, args.io_id,
-                                         with_plant=not args.no_plant)
+                                         with_plant=not args.no_plant, period_s=args.sync_ms / 1000.0)
     try:
         if not args.serve:
             master = canopen.Network()

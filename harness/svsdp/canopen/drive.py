@@ -6,7 +6,8 @@ controlword 0x6040, sampled once a cycle (on SYNC): transitions 0-16,
 quick stop by 0x605A, fault reset on the rising edge of bit 7 (an edge
 between two SDO writes of 0x6040 counts too); ``inject_fault(code)`` sends
 an EMCY with the code, sets 0x603F and 0x1001 and goes through FAULT
-REACTION ACTIVE (a quick-stop ramp) to FAULT.
+REACTION ACTIVE (a quick-stop ramp) to FAULT; ``drop_out()`` leaves
+OPERATION ENABLED without a fault (the power stage lost).
 
 Velocity (0x60FF target, 0x606C actual): 0.001 rpm at the motor shaft,
 ``VELOCITY_UNIT_RADPS`` = 2 pi / 60000 rad/s a count. Modes 9 (cyclic
@@ -127,6 +128,7 @@ class Drive(EmulatedNode):
         self._reset_edge = False
         self._last_cw = 0
         self._profile_ref = 0.0
+        self._accel_radps2 = 0.0
         super().__init__(network, node_id, eds)
         self.node.add_write_callback(self._on_controlword)
 
@@ -176,6 +178,13 @@ class Drive(EmulatedNode):
         current), 0x603F = code, then FAULT REACTION ACTIVE and FAULT."""
         with self._lock:
             self._enter_fault(code, register, data)
+
+    def drop_out(self, state: str = SWITCH_ON_DISABLED) -> None:
+        """The power stage turns off by itself without a fault (the DC link
+        lost, a safe torque off): from OPERATION ENABLED to ``state``
+        (SWITCH ON DISABLED by default), no EMCY; the motor coasts."""
+        with self._lock:
+            self._set_state(state)
 
     @property
     def fault_code(self) -> int:
@@ -310,11 +319,20 @@ class Drive(EmulatedNode):
             if abs(self.velocity_radps) < 1e-3:
                 self.velocity_radps = 0.0
             self._profile_ref = 0.0
-        powered = self.state in (OPERATION_ENABLED, QUICK_STOP_ACTIVE, FAULT_REACTION_ACTIVE)
-        accel = (self.velocity_radps - w0) / dt_s if dt_s > 0 else 0.0
-        self.torque_Nm = (dyn.inertia_kgm2 * accel + self.load_torque_Nm) if powered else 0.0
-        rated_Nm = self.get_raw(0x6076) * 1e-3
-        permille = round(1000.0 * self.torque_Nm / rated_Nm) if rated_Nm > 0 else 0
-        self.put_raw(0x6077, 0, max(-32768, min(32767, permille)))
-        self.put_raw(0x606C, 0, max(-2**31, min(2**31 - 1, round(self.velocity_actual_radps / VELOCITY_UNIT_RADPS))))
-        self._write_statusword()
+        self._accel_radps2 = (self.velocity_radps - w0) / dt_s if dt_s > 0 else 0.0
+        self.write_actuals()
+
+    def write_actuals(self) -> None:
+        """0x6077 torque actual (the rotor's inertia times the model's
+        acceleration plus the load torque, 0 unpowered), 0x606C velocity
+        actual and the statusword from the present state and measurement
+        (a coupled plant calls it after giving the new motor speed)."""
+        with self._lock:
+            powered = self.state in (OPERATION_ENABLED, QUICK_STOP_ACTIVE, FAULT_REACTION_ACTIVE)
+            self.torque_Nm = (self.dynamics.inertia_kgm2 * self._accel_radps2 + self.load_torque_Nm) if powered else 0.0
+            rated_Nm = self.get_raw(0x6076) * 1e-3
+            permille = round(1000.0 * self.torque_Nm / rated_Nm) if rated_Nm > 0 else 0
+            self.put_raw(0x6077, 0, max(-32768, min(32767, permille)))
+            self.put_raw(0x606C, 0, max(-2**31, min(2**31 - 1,
+                                                    round(self.velocity_actual_radps / VELOCITY_UNIT_RADPS))))
+            self._write_statusword()

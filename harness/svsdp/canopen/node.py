@@ -12,6 +12,10 @@ One cycle (on each SYNC, or on the emulator's own timer when started with
 3. in NMT OPERATIONAL, the TPDOs are sent: transmission type 1-240 every
    n-th SYNC, 0 and 254/255 when their data changed.
 
+A node whose ``clocked_externally`` is set ignores the SYNC itself: a
+coupling (svsdp.canopen.cosim) runs the three steps on its SYNC, with the
+plant stepped between them (``take_rpdos``, ``run_cycle``, ``send_tpdos``).
+
 The values live in the LocalNode's data store in the raw units of the
 object dictionary (what an SDO upload returns); the subclasses convert at
 their SI API. Callbacks run in the network's receive thread; ``_lock``
@@ -60,6 +64,8 @@ class EmulatedNode:
         self._last_sent: dict[int, bytes] = {}
         self._rpdo_pending: set[int] = set()
         self._running = False
+        self.clocked_externally = False  # a coupling runs the cycle on SYNC (cosim.PlantCoupling)
+        self.tpdos_silent = False        # silence_tpdos(): no TPDO, the heartbeat goes on
         self._timer: threading.Thread | None = None
         self._timer_stop = threading.Event()
         self.node.add_write_callback(self._on_sdo_write)
@@ -105,6 +111,12 @@ class EmulatedNode:
         self.network.unsubscribe(self._sync_cob, self._on_sync)
         self.network.unsubscribe(0, self._on_nmt)
         self.node.nmt.stop_heartbeat()
+
+    def silence_tpdos(self, silent: bool = True) -> None:
+        """A PDO that stops: no TPDO from now on (or again with False) while
+        the node stays OPERATIONAL and its heartbeat goes on."""
+        with self._lock:
+            self.tpdos_silent = silent
 
     def __enter__(self):
         self.start()
@@ -178,28 +190,30 @@ class EmulatedNode:
             if var.length:
                 self.node.set_data(var.index, var.subindex, var.get_data())
 
-    def _send_tpdos(self, on_sync: bool) -> None:
-        if self.nmt_state != "OPERATIONAL":
-            return
-        for tpdo in self.node.tpdo.map.values():
-            if not tpdo.enabled or not tpdo.map:
-                continue
-            for var in tpdo:
-                if var.length:
-                    var.set_data(self.node.get_data(var.index, var.subindex))
-            data = bytes(tpdo.data)
-            tt = tpdo.trans_type
-            if 1 <= tt <= 240:
-                due = on_sync and self._sync_count % tt == 0
-            else:                                          # 0 (acyclic sync), 254, 255: on change
-                due = (on_sync or tt >= 254) and self._last_sent.get(tpdo.cob_id) != data
-            if due:
-                self.network.send_message(tpdo.cob_id, data)
-                self._last_sent[tpdo.cob_id] = data
+    def send_tpdos(self, on_sync: bool = True) -> None:
+        """Step 3 of the cycle: the TPDOs that are due (in NMT OPERATIONAL)."""
+        with self._lock:
+            if self.nmt_state != "OPERATIONAL" or self.tpdos_silent:
+                return
+            for tpdo in self.node.tpdo.map.values():
+                if not tpdo.enabled or not tpdo.map:
+                    continue
+                for var in tpdo:
+                    if var.length:
+                        var.set_data(self.node.get_data(var.index, var.subindex))
+                data = bytes(tpdo.data)
+                tt = tpdo.trans_type
+                if 1 <= tt <= 240:
+                    due = on_sync and self._sync_count % tt == 0
+                else:                                          # 0 (acyclic sync), 254, 255: on change
+                    due = (on_sync or tt >= 254) and self._last_sent.get(tpdo.cob_id) != data
+                if due:
+                    self.network.send_message(tpdo.cob_id, data)
+                    self._last_sent[tpdo.cob_id] = data
 
     # -- the cycle ------------------------------------------------------------
     def _on_sync(self, can_id, data, timestamp) -> None:
-        if self._running:
+        if self._running and not self.clocked_externally:
             self._step(on_sync=True)
 
     def _run_timer(self, period_s: float) -> None:
@@ -212,6 +226,14 @@ class EmulatedNode:
         with self._lock:
             dt = 0.0 if self._last_cycle is None else min(now - self._last_cycle, DT_MAX_S)
             self._last_cycle = now
+            self.take_rpdos(on_sync)
+            self.run_cycle(dt)
+            self.send_tpdos(on_sync)
+
+    def take_rpdos(self, on_sync: bool = True) -> None:
+        """Step 1 of the cycle: the PDO configuration as the master left it,
+        and on SYNC the synchronous RPDOs received since the last one."""
+        with self._lock:
             if self._pdo_dirty:
                 self._configure_pdos()
             if on_sync:
@@ -220,11 +242,14 @@ class EmulatedNode:
                     if rpdo.cob_id in self._rpdo_pending:
                         self._apply_rpdo(rpdo)
                 self._rpdo_pending.clear()
+
+    def run_cycle(self, dt_s: float) -> None:
+        """Step 2 of the cycle: ``dt_s`` of the device's behaviour."""
+        with self._lock:
             try:
-                self._cycle(dt)
+                self._cycle(dt_s)
             except Exception:              # a broken model must not kill the receive thread
                 logger.exception("node %d: cycle failed", self.id)
-            self._send_tpdos(on_sync)
 
     def _cycle(self, dt_s: float) -> None:
         """Subclasses: one cycle of the device's behaviour."""

@@ -69,3 +69,25 @@ def slcan_frames(log, side):
                 n = int(line[4:5], 16)
                 frames.append((t, int(line[1:4], 16), bytes.fromhex(line[5:5 + 2 * n].decode())))
     return frames
+
+
+def late_answers(log, tpdo_ids, sync_id=0x080):
+    """SYNCs of the master ("rt") whose answer came late: some TPDO of
+    ``tpdo_ids`` had not reached the master before its next SYNC (the relay
+    forwards in the order of ``log``). The master held that input for a cycle."""
+    late, waiting = 0, None
+    for _, who, ident, _ in _frames_in_order(log):
+        if who == "rt" and ident == sync_id:
+            if waiting:
+                late += 1
+            waiting = set(tpdo_ids)
+        elif who == "peer" and waiting is not None:
+            waiting.discard(ident)
+    return late
+
+
+def _frames_in_order(log):
+    """(time, side, id, data) of both sides' data frames in relay order."""
+    rt, peer = slcan_frames(log, "rt"), slcan_frames(log, "peer")
+    return sorted([(t, "rt", i, d) for t, i, d in rt] + [(t, "peer", i, d) for t, i, d in peer],
+                  key=lambda f: f[0])
