@@ -27,7 +27,8 @@
  * In RUN the TPDOs are unpacked into rt_inputs_t with the DBC path's
  * freshness rules (rt_can_update_stale: stale before the first, or older
  * than (input_timeout_periods + sync_period_cycles) periods; held between
- * two); a node whose heartbeat times out or that is not operational makes
+ * two; a node whose TPDO timed out while its heartbeat is fine is named in
+ * the status); a node whose heartbeat times out or that is not operational makes
  * its inputs stale; an EMCY of the drive (code != 0) sets SVSDP_DRIVE_FAULT
  * until its error reset EMCY (code 0) or a completed fault reset; an EMCY
  * of a sensor node makes its inputs stale until its error reset. EMCYs are
@@ -146,6 +147,7 @@ typedef struct {
     atomic_int shown_phase;
     atomic_uint shown_missing;   /* node-role bits: no boot-up / heartbeat lost / not operational */
     atomic_uint shown_lost;
+    atomic_uint shown_pdo_timeout; /* node-role bits: a TPDO older than the input timeout, heartbeat fine */
     atomic_uint shown_sdo_fail;  /* role + 1 of the node whose SDO failed, 0 none */
     atomic_uint shown_sdo_index, shown_sdo_abort;
     atomic_uint shown_emcy_node, shown_emcy_code;
@@ -555,6 +557,8 @@ static void co_read_inputs(void *ctx, int64_t now_ns, rt_inputs_t *in) {
 
     /* the inputs */
     rt_can_update_stale(&x->fresh, now_ns, in, &x->counters);
+    const unsigned pdo_stale = in->stale & x->fresh.received; /* came, then stopped */
+    unsigned pdo_timeout = 0;
     int all_op = x->phase == PH_RUN;
     for (int r = 0; r < RT_CO_NODES; r++) {
         node_t *n = &x->node[r];
@@ -563,12 +567,16 @@ static void co_read_inputs(void *ctx, int64_t now_ns, rt_inputs_t *in) {
             lost |= 1u << r;
             all_op = 0;
         }
+        if (x->phase == PH_RUN && ok && (pdo_stale & n->inputs))
+            pdo_timeout |= 1u << r;
         if (!ok || n->emcy_active || x->phase != PH_RUN)
             in->stale |= n->inputs;
     }
     in->held &= ~in->stale;
-    if (x->phase == PH_RUN)
+    if (x->phase == PH_RUN) {
         atomic_store_explicit(&x->shown_lost, lost, memory_order_relaxed);
+        atomic_store_explicit(&x->shown_pdo_timeout, pdo_timeout, memory_order_relaxed);
+    }
     x->all_operational = all_op;
     x->last_stale = in->stale;
 
@@ -697,9 +705,11 @@ static void co_status(void *ctx, char *buf, size_t n) {
     const unsigned missing = atomic_load_explicit(&x->shown_missing, memory_order_relaxed);
     const unsigned lost = atomic_load_explicit(&x->shown_lost, memory_order_relaxed);
     const unsigned sdo = atomic_load_explicit(&x->shown_sdo_fail, memory_order_relaxed);
-    char miss[160], lst[160];
+    const unsigned pdo_timeout = atomic_load_explicit(&x->shown_pdo_timeout, memory_order_relaxed);
+    char miss[160], lst[160], pdo[160];
     names_of(x, missing, miss, sizeof miss);
     names_of(x, lost, lst, sizeof lst);
+    names_of(x, pdo_timeout, pdo, sizeof pdo);
     uint64_t emcys = 0;
     for (int r = 0; r < RT_CO_NODES; r++)
         emcys += atomic_load_explicit(&x->node[r].emcy_count, memory_order_relaxed);
@@ -714,6 +724,8 @@ static void co_status(void *ctx, char *buf, size_t n) {
                               atomic_load_explicit(&x->shown_sdo_abort, memory_order_relaxed));
     if (lost)
         k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; heartbeat lost or not operational: %s", lst);
+    if (pdo_timeout)
+        k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; TPDO timed out (heartbeat fine): %s", pdo);
     k += (size_t)snprintf(buf + k, k < n ? n - k : 0, "; drive %s, mode %d; emcy %llu",
                           co_402_state_name((co_402_state_t)atomic_load_explicit(&x->shown_402, memory_order_relaxed)),
                           atomic_load_explicit(&x->shown_mode, memory_order_relaxed), (unsigned long long)emcys);

@@ -162,6 +162,7 @@ static void write_summary(const char *path, const rt_runtime_t *rt, const rt_sta
         p += len + (comma ? 1 : 0);
     }
     fprintf(f, "],\n  \"faults\": %u,\n", rt->out.faults);
+    fprintf(f, "  \"held_input_cycles\": %llu,\n", (unsigned long long)rt->held_input_cycles);
     fprintf(f, "  \"rx_frames\": %llu,\n  \"tx_frames\": %llu,\n  \"unknown_id\": %llu,\n  \"wrong_dlc\": %llu,\n",
             (unsigned long long)st->rx_frames, (unsigned long long)st->tx_frames,
             (unsigned long long)st->unknown_id, (unsigned long long)st->wrong_dlc);

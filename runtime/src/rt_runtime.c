@@ -336,6 +336,9 @@ void rt_run(rt_runtime_t *rt) {
         if (rt->in.stale & ~rt->last_stale & rt->seen_fresh) {
             rt->input_timeouts++; /* an input that had arrived went stale */
         }
+        if (rt->in.held != 0u) {
+            rt->held_input_cycles++; /* a lock-step peer's answer that came late, or a slower frame */
+        }
         rt->last_stale = rt->in.stale;
         rt->seen_fresh |= ~rt->in.stale & (unsigned)(RT_STALE_DRIVE | RT_STALE_PRESSURES | RT_STALE_POSITION);
         /* the causes stay shown while the controller's fault is latched */

@@ -62,6 +62,7 @@ typedef struct {
     unsigned last_stale;
     unsigned seen_fresh;                /* RT_STALE_* bits of inputs that have arrived at least once */
     uint64_t input_timeouts;            /* an input that had arrived went stale */
+    uint64_t held_input_cycles;         /* cycles with an input held: no new frame, within its timeout */
     uint64_t fault_cycle;
     int64_t fault_ns;
     rt_pending_t pending;               /* commands waiting for their cycle */
