@@ -83,18 +83,19 @@ def test_silent_bus_reports_missing_nodes_and_never_enables(tmp_path, silent_pty
 # End to end: the runtime against the python-canopen emulators and the plant (svsdp.canopen: the
 # drive, the encoder, the I/O module, cosim.PlantCoupling) on an SLCAN pty pair, the rig in a
 # process of its own (svsdp.canopen.rigproc.RigProcess: python-can's slcan interface, SCHED_FIFO
-# RIG_PRIORITY below the runtime's cycle). The plant steps one cycle period per SYNC (lock-step:
-# plant time = the runtime's SYNC count) and the TPDOs of the new state go out at once.
+# RIG_PRIORITY, above the runtime's cycle, which it only answers). The plant steps one cycle period
+# per SYNC (lock-step: plant time = the runtime's SYNC count) and the TPDOs of the new state go out
+# at once.
 #
 # The cycle: 10 ms with a SYNC every cycle (tests/data/canopen-emulators.yaml). At 5 ms the rig
 # answered 1.5 % of the SYNCs after the runtime's next read (69 of 4192 in a fig. 9 run, at
 # SCHED_FIFO; 25 % without it and with the rig in the test's process), and one input held for a
-# cycle at 0.125 m/s trips the 1 mm position cross-check (POSITION_FROZEN); at 10 ms no answer came
-# late in the runs measured (docs/real-rig.md). The controller's limits are the shipped ones; set
+# cycle at 0.125 m/s trips the 1 mm position cross-check (POSITION_FROZEN); at 10 ms most fig. 9 runs
+# hold no input (docs/real-rig.md, the spread). The controller's limits are the shipped ones; set
 # for the emulated bus: cycle.period 10 ms (shipped 1 ms), the SYNC every cycle (shipped every 2 x
-# 1 ms), the heartbeat consumer time 0.35 s (shipped 0.25 s) and, for the program's ENABLE that
-# comes while the network boots, io.enable_wait 10 s (shipped 0.5 s).
-
+# 1 ms), the heartbeat consumer time 0.35 s (shipped 0.25 s), io.input_timeout_periods 10 (shipped
+# 3) and, for the program's ENABLE that comes while the network boots, io.enable_wait 10 s
+# (shipped 0.5 s).
 
 PERIOD_S = 0.010
 RIG_PRIORITY = 90                  # above the runtime cycle (configs/runtime.yaml: 80): the rig only answers its SYNC
@@ -282,7 +283,7 @@ def test_missing_node_at_boot_is_named_and_nothing_is_enabled(emulated):
     print(f"canopen missing node: failed {detected_s:.3f} s after the reset communication (boot timeout 2.0 s)")
     assert "phase failed; no boot-up within 2.0 s: missing io (node 3)" in summary["io_status"]
     assert "drive (node 1)" not in summary["io_status"] and "io (node 3)" in rt.stderr
-    assert 2.0 <= detected_s <= 2.0 + 0.1 + REACTION_MARGIN_S                       # + the 100 ms status tick
+    assert 1.95 <= detected_s <= 2.0 + 0.1 + REACTION_MARGIN_S   # the relay's delay of the reset; the 100 ms status tick
     assert not any(i == 0 and d[0] == 0x01 for t, i, d in sent)                     # never started
     assert not any(i in (DRIVE_RPDO, IO_RPDO) for t, i, d in sent)                  # no controlword, no valve
     assert summary["commands_rejected"] >= 1 and "INPUTS_NOT_READY" in summary["command_rejections"]

@@ -8,8 +8,9 @@ and the plant share one GIL; in a test process they would also share it
 with the DDS client and pytest, and a thread waiting for the GIL answers a
 SYNC late (measured: stalls of 25-50 ms, the runtime holding its inputs
 for several cycles). Here the rig's threads are alone, at SCHED_FIFO
-``sched_priority`` when given (below the runtime's cycle; ignored when
-refused), so that an answer is late only when the machine itself is.
+``sched_priority`` when given (ignored when refused; the tests put it above
+the runtime's cycle, which it only answers), so that an answer is late
+mostly when the machine itself stalls.
 
     with RigProcess(x0_m=0.30, period_s=0.005) as rig:
         ... svsdp-runtime --io canopen:slcan:{rig.runtime_pty} ...
