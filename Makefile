@@ -29,7 +29,8 @@ CXX ?= g++
 CXXFLAGS_PLANT := -std=c++17 -O3 -fno-math-errno -fPIC -Wall -Wextra -Werror -pedantic \
 	-Iharness/plant/include -Ihosted/include -isystem /usr/include/eigen3
 PLANT_SRC := $(wildcard harness/plant/src/*.cpp)
-PLANT_HDR := harness/plant/include/svsdp_plant.h harness/plant/include/svsdp_vcd.h $(wildcard harness/plant/src/*.hpp)
+PLANT_HDR := harness/plant/include/svsdp_plant.h harness/plant/include/svsdp_vcd.h $(wildcard harness/plant/src/*.hpp) \
+	hosted/include/svsdp_hosted/plant_params.h
 PLANT_OBJ := $(patsubst harness/plant/src/%.cpp,$(BUILD)/obj/plant/%.o,$(PLANT_SRC))
 PLANT_LIB := $(BUILD)/lib/libsvsdp_plant.a
 
@@ -104,8 +105,11 @@ $(BUILD)/obj/plant/%.o: harness/plant/src/%.cpp $(PLANT_HDR)
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS_PLANT) -c $< -o $@
 
+# rm first: `ar r` keeps members whose source is gone (a stale object
+# defining the same symbol with an old struct layout)
 $(PLANT_LIB): $(PLANT_OBJ)
 	@mkdir -p $(dir $@)
+	rm -f $@
 	ar rcs $@ $^
 
 $(BUILD)/obj/hosted/%.o: hosted/src/%.c $(HOSTED_HDR) $(LIB_HDR) $(PLANT_HDR)
@@ -114,6 +118,7 @@ $(BUILD)/obj/hosted/%.o: hosted/src/%.c $(HOSTED_HDR) $(LIB_HDR) $(PLANT_HDR)
 
 $(HOSTED_LIB): $(HOSTED_OBJ)
 	@mkdir -p $(dir $@)
+	rm -f $@
 	ar rcs $@ $^
 
 lib: $(LIB_ARCHIVES)
@@ -126,6 +131,7 @@ $(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR)
 
 $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 	@mkdir -p $$(dir $$@)
+	rm -f $$@
 	ar rcs $$@ $$^
 
 $(BUILD)/.lib-cffi-$(1): $(BUILD)/lib/libsvsdp_$(1).a $(LIB_HDR) bindings/build_lib.py bindings/cdef.py $(VENV)/.stamp \

@@ -55,6 +55,19 @@ limits:
   pressure_limit_time_constant: {value: 0.02, unit: s, status: design, ref: PM, note: "approach of a blocked piston's pressure to the limit"}
   quick_stop_deceleration: {value: 2.0, unit: m/s^2, status: design, ref: PM, note: "STOP 1 (QUICK_STOP, fault reactions): 4 x trajectory.a_max"}
   quick_stop_jerk: {value: 50.0, unit: m/s^3, status: design, ref: PM, note: "STOP 1 jerk limit"}
+  force_rate_max: {value: 1.0e5, unit: N/s, status: design, ref: PM, note: "FORCE setpoint ramp (PLCopen MC_LoadControl's ramp): 15 kN in about 0.18 s with force.ramp_rise"}
+
+# Force (load-pressure) control, svsdp/force.h; docs/control.md "Force
+# control". The loop is designed from the plant (C_L(x) of the chambers,
+# the drive's speed loop) like the others; `svsdp analyze margins` reports
+# its margins over the stroke (acceptance: 45 deg / 6 dB).
+force:
+  crossover_ratio: {value: 0.1, unit: "1", status: design, ref: PM, note: "force loop crossover / drive natural frequency (75 rad/s): the drive's lag and the 1 ms sample delay cost 12 deg there"}
+  corner_ratio: {value: 4.0, unit: "1", status: design, ref: PM, note: "crossover / PI corner"}
+  contact_stiffness: {value: 5.0e7, unit: N/m, status: assumed, ref: PM, note: "the workpiece contact the loop is designed for (plant.yaml contact.stiffness in press-fit): adds Ap^2/k (17 % at mid stroke) to the oil's C_L"}
+  ramp_rise: {value: 0.03, unit: s, status: design, ref: PM, note: "the setpoint ramp's rate rises to limits.force_rate_max in this time (jerk-limited: no step in the speed command at the switch)"}
+  window: {value: 2.0e-3, unit: m, status: design, ref: PM, note: "lost contact: travel from where force control started (15 kN on 5e7 N/m is 0.3 mm)"}
+  speed_max: {value: 0.02, unit: m/s, status: design, ref: PM, note: "lost contact: piston speed in force control"}
 
 # The stop category (IEC 60204-1) each fault reacts with, like CiA 402's
 # fault reaction option code: 0 drive disabled at once, valves safe; 1

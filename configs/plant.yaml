@@ -92,5 +92,13 @@ load_hold:
   pilot_ratio: {value: 3.0, unit: "1", status: assumed, ref: PM, note: "POCV pilot-to-seat area ratio, 3:1 to 4:1 typical"}
   pilot_time_constant: {value: 0.01, unit: s, status: assumed, ref: PM, note: "POCV pilot piston behind its damping orifice, first-order lag"}
 
+# A workpiece in the piston's path (a press-fit): a one-sided spring-damper
+# the piston meets when extending past `position`; stiffness 0 = none (the
+# bench as built). configs/scenarios/press-fit.yaml sets one.
+contact:
+  position: {value: 0.40, unit: m, status: design, ref: PM, note: "where the piston meets the workpiece"}
+  stiffness: {value: 0.0, unit: N/m, status: design, ref: PM, note: "0: no workpiece; press-fit: 5e7 N/m (assumed: a C-frame press, fixture and bushing, 1e7..1e8 N/m)"}
+  damping: {value: 0.0, unit: N*s/m, status: design, ref: PM, note: "press-fit: 7.3e4 N*s/m, damping ratio 0.2 with the moving mass on 5e7 N/m (assumed)"}
+
 integration:
   step: {value: 2.5e-4, unit: s, status: design, ref: PM, note: "docs/plant-model.md, Integration: RK4 stable to 0.6 ms here"}

@@ -231,5 +231,5 @@ def test_cli_writes_json_and_plots(tmp_path):
     rga = json.loads((tmp_path / "rga.json").read_text())
     assert len(rga["compensated"]["rga_number"]) == 31
     margins = json.loads((tmp_path / "margins.json").read_text())
-    assert {(r["loop"], r["p0_Pa"]) for r in margins["loops"]} == {(l, p) for l in ("motion", "level")
+    assert {(r["loop"], r["p0_Pa"]) for r in margins["loops"]} == {(l, p) for l in ("motion", "level", "force")
                                                                    for p in PRESSURES}

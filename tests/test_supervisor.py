@@ -542,7 +542,7 @@ def test_move_with_an_invalid_target_is_refused(d, target):
 
 
 @pytest.mark.parametrize("state", ALL_STATES)
-@pytest.mark.parametrize("code", [9, 100, 65535])
+@pytest.mark.parametrize("code", [len(cm.REQUESTS), 100, 65535])  # the first code past the last request
 def test_unknown_request_code_is_refused(d, state, code):
     before = d.to(state)
     out = d.raw_step(code, TARGET)

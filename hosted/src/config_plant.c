@@ -28,6 +28,7 @@
 #define EXTRA_MEMBERS_valve
 #define EXTRA_MEMBERS_drive
 #define EXTRA_MEMBERS_load_hold int *concept;
+#define EXTRA_MEMBERS_contact
 #define EXTRA_MEMBERS_integration
 PLANT_SECTIONS(SECTION_STRUCT)
 
@@ -63,6 +64,7 @@ const char *svsdp_config_hold_concept_name(int concept) {
 #define EXTRA_FIELDS_valve(flags)
 #define EXTRA_FIELDS_drive(flags)
 #define EXTRA_FIELDS_load_hold(flags) CONCEPT_FIELD(flags)
+#define EXTRA_FIELDS_contact(flags)
 #define EXTRA_FIELDS_integration(flags)
 #define SECTION_FIELDS(section, list)                                                                            \
     static const cyaml_schema_field_t section##_required[] = {EXTRA_FIELDS_##section(CYAML_FLAG_DEFAULT)         \

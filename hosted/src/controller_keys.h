@@ -59,7 +59,16 @@
     X(limits, pressure_limit, "Pa", 0.0, 1e9, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.pressure_limit_Pa) \
     X(limits, pressure_limit_time_constant, "s", 0.0, 10.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.pressure_limit_time_constant_s) \
     X(limits, quick_stop_deceleration, "m/s^2", 0.0, 1e3, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.quick_stop_a_mps2) \
-    X(limits, quick_stop_jerk, "m/s^3", 0.0, 1e5, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.quick_stop_j_mps3)
+    X(limits, quick_stop_jerk, "m/s^3", 0.0, 1e5, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.quick_stop_j_mps3) \
+    X(limits, force_rate_max, "N/s", 0.0, 1e8, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_rate_max_Nps)
+
+#define CONTROLLER_FORCE(X) \
+    X(force, crossover_ratio, "1", 0.0, 1.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_crossover_ratio) \
+    X(force, corner_ratio, "1", 0.0, 100.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_corner_ratio) \
+    X(force, contact_stiffness, "N/m", 0.0, 1e11, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_contact_stiffness_Npm) \
+    X(force, ramp_rise, "s", 0.0, 10.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_ramp_rise_s) \
+    X(force, window, "m", 0.0, 1.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_window_m) \
+    X(force, speed_max, "m/s", 0.0, 10.0, SVSDP_KEY_MIN_OPEN, SVSDP_STORE_REAL, targets.force_speed_max_mps)
 
 #define CONTROLLER_FAULT_REACTION(X) \
     X(fault_reaction, sensor_invalid, "1", 0.0, 2.0, SVSDP_KEY_INTEGER, SVSDP_STORE_DOUBLE, reaction[0]) \
@@ -80,6 +89,6 @@
     X(fault_reaction, sensor_stuck, "1", 0.0, 2.0, SVSDP_KEY_INTEGER, SVSDP_STORE_DOUBLE, reaction[15])
 
 #define CONTROLLER_SECTIONS(S) \
-    S(estimates, CONTROLLER_ESTIMATES) S(design, CONTROLLER_DESIGN) S(trajectory, CONTROLLER_TRAJECTORY) S(supervisor, CONTROLLER_SUPERVISOR) S(limits, CONTROLLER_LIMITS) S(fault_reaction, CONTROLLER_FAULT_REACTION)
+    S(estimates, CONTROLLER_ESTIMATES) S(design, CONTROLLER_DESIGN) S(trajectory, CONTROLLER_TRAJECTORY) S(supervisor, CONTROLLER_SUPERVISOR) S(limits, CONTROLLER_LIMITS) S(force, CONTROLLER_FORCE) S(fault_reaction, CONTROLLER_FAULT_REACTION)
 
 #endif

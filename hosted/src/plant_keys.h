@@ -80,6 +80,11 @@
     X(load_hold, pilot_ratio, "1", 1.0, 20.0, hold_pilot_ratio, 1, NUMBER) \
     X(load_hold, pilot_time_constant, "s", 1e-4, 1.0, hold_pilot_time_constant_s, 1, NUMBER)
 
+#define PLANT_CONTACT(X) \
+    X(contact, position, "m", 0.0, 10.0, contact_position_m, 1, NUMBER) \
+    X(contact, stiffness, "N/m", 0.0, 1e10, contact_stiffness_Npm, 1, NUMBER) \
+    X(contact, damping, "N*s/m", 0.0, 1e8, contact_damping_Nspm, 1, NUMBER)
+
 #define PLANT_INTEGRATION(X) \
     X(integration, step, "s", 1e-7, SVSDP_PLANT_MAX_STEP_S, integration_step_s, 1, NUMBER)
 
@@ -87,6 +92,7 @@
 #define PLANT_SECTIONS(S) \
     S(cylinder, PLANT_CYLINDER) S(mechanics, PLANT_MECHANICS) S(fluid, PLANT_FLUID) S(pumps, PLANT_PUMPS) \
     S(check_valves, PLANT_CHECK_VALVES) S(relief_valves, PLANT_RELIEF_VALVES) S(valve, PLANT_VALVE) \
-    S(drive, PLANT_DRIVE) S(load_hold, PLANT_LOAD_HOLD) S(integration, PLANT_INTEGRATION)
+    S(drive, PLANT_DRIVE) S(load_hold, PLANT_LOAD_HOLD) S(contact, PLANT_CONTACT) \
+    S(integration, PLANT_INTEGRATION)
 
 #endif

@@ -70,6 +70,15 @@ int svsdp_program_next(svsdp_program_t *p, const svsdp_scenario_t *s, double t_s
     return SVSDP_REQUEST_NONE;
 }
 
+double svsdp_program_force_N(const svsdp_program_t *p, const svsdp_scenario_t *s) {
+    const int last = p->index - 1;
+    if (last < 0 || last >= s->length || s->steps[last].kind != SVSDP_STEP_REQUEST ||
+        s->steps[last].request != SVSDP_REQUEST_FORCE) {
+        return NAN;
+    }
+    return s->steps[last].force_N;
+}
+
 /* ------------------------------------------------------------------------
  * The scenario document
  * ---------------------------------------------------------------------- */
@@ -86,6 +95,7 @@ static const svsdp_config_key_t scenario_table[] = {
     SCENARIO_ROW("initial.pressure_a", "Pa", -1.2e5, 1e8, 0, pA0_Pa),
     SCENARIO_ROW("initial.pressure_b", "Pa", -1.2e5, 1e8, 0, pB0_Pa),
     STEP_ROW("sequence[].target", "m", 0.0, 10.0),
+    STEP_ROW("sequence[].force", "N", -1e6, 1e6),
     STEP_ROW("sequence[].wait", "s", 0.0, 1e6),
     STEP_ROW("sequence[].wait_until", "s", 0.0, 1e6),
 };
@@ -102,6 +112,7 @@ const svsdp_config_key_t *svsdp_scenario_table(size_t *count) {
 typedef struct {
     int *request;
     svsdp_cfg_quantity_t *target;
+    svsdp_cfg_quantity_t *force;
     int *wait_state;
     svsdp_cfg_quantity_t *wait, *wait_until;
 } step_doc_t;
@@ -172,9 +183,23 @@ static int steps_from_doc(const svsdp_cfg_reader_t *rd, const scenario_doc_t *do
         const int actions = (d->request != NULL) + (d->wait_state != NULL) + (d->wait != NULL) + (d->wait_until != NULL);
         char key[SVSDP_CFG_KEY_MAX], target_key[SVSDP_CFG_KEY_MAX], wait_key[SVSDP_CFG_KEY_MAX];
         snprintf(key, sizeof key, "sequence[%u]", i);
+        char force_key[SVSDP_CFG_KEY_MAX];
         snprintf(target_key, sizeof target_key, "sequence[%u].target", i);
+        snprintf(force_key, sizeof force_key, "sequence[%u].force", i);
         memset(out, 0, sizeof *out);
         out->target_m = NAN;
+        out->force_N = NAN;
+        const int forcing = d->request != NULL && *d->request == SVSDP_REQUEST_FORCE;
+        if (forcing && d->force == NULL) {
+            return svsdp_cfg_fail(rd, force_key, "missing for request 'force': expected force: {value, unit: 'N'}");
+        }
+        if (!forcing && d->force != NULL) {
+            return svsdp_cfg_fail(rd, force_key, "given %s: expected a force only with request 'force'",
+                                  d->request != NULL ? "with another request" : "without a request");
+        }
+        if (d->force != NULL && quantity(rd, force_key, "sequence[].force", d->force, NULL, 0, &out->force_N) != 0) {
+            return -1;
+        }
         if (actions != 1) {
             return svsdp_cfg_fail(rd, key, "%s: expected exactly one of request, wait_state, wait, wait_until",
                                   actions == 0 ? "a step without an action" : "a step with more than one action");
@@ -229,6 +254,7 @@ int svsdp_scenario_load(const char *path, const svsdp_config_override_t *overrid
         CYAML_FIELD_ENUM_PTR("request", CYAML_FLAG_OPTIONAL | CYAML_FLAG_STRICT, step_doc_t, request, requests,
                              SVSDP_REQUEST_COUNT - 1),
         SVSDP_CFG_NUMBER(CYAML_FLAG_OPTIONAL, step_doc_t, target),
+        SVSDP_CFG_NUMBER(CYAML_FLAG_OPTIONAL, step_doc_t, force),
         CYAML_FIELD_ENUM_PTR("wait_state", CYAML_FLAG_OPTIONAL | CYAML_FLAG_STRICT, step_doc_t, wait_state, states,
                              SVSDP_STATE_COUNT),
         SVSDP_CFG_NUMBER(CYAML_FLAG_OPTIONAL, step_doc_t, wait),

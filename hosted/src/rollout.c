@@ -52,6 +52,7 @@ int svsdp_rollout_run(const svsdp_rollout_model_t *model, svsdp_rollout_state_t 
         in.dt_s = (svsdp_real)period;
         in.request = (int32_t)request;
         in.target_m = (svsdp_real)target_m;
+        in.force_N = (svsdp_real)svsdp_program_force_N(&state->program, s);
         in.drive_status = (state->out.drive_enable ? (unsigned)SVSDP_DRIVE_ENABLED : 0u) |
                           (meas->drive_limited ? (unsigned)SVSDP_DRIVE_LIMIT : 0u);
         if (log != NULL && log->plant != NULL) {

@@ -33,6 +33,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     if (rc == SVSDP_OK) rc = svsdp_motion_init(&p->motion, &s->motion);
     if (rc == SVSDP_OK) rc = svsdp_level_init(&p->level, &s->level);
     if (rc == SVSDP_OK) rc = svsdp_supervisor_init(&p->supervisor, &s->supervisor);
+    if (rc == SVSDP_OK) rc = svsdp_force_check(&p->force);
     if (rc != SVSDP_OK) {
         return rc;
     }
@@ -76,7 +77,48 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     s->last_q_av_ref_m3ps = SVSDP_R(0.0);
     s->pressure_limited = 0;
     s->stop_planned = -1;
+    s->force_active = 0;
+    s->last_ql_m3ps = SVSDP_R(0.0);
+    svsdp_force_start(&p->force, &s->force, x0, SVSDP_R(0.0), SVSDP_R(0.0));
     return SVSDP_OK;
+}
+
+/* Into force control without a bump: the position reference rests where
+ * the piston is (for the switch back), the force ramp starts at the
+ * measured force, the force loop's integral at the load flow commanded
+ * last. */
+static void enter_force(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+                        const svsdp_controller_inputs_t *in) {
+    const int ok = svsdp_finite(in->x_m) && svsdp_finite(in->pA_Pa) && svsdp_finite(in->pB_Pa);
+    const svsdp_real x = ok ? in->x_m : s->hold_x_m; /* invalid: the fault reaction follows this cycle */
+    svsdp_w2_t g;
+    svsdp_decoupler_w2(&p->decoupler, x, ok ? in->pA_Pa : SVSDP_R(0.0), ok ? in->pB_Pa : SVSDP_R(0.0), &g);
+    rest_at(p, s, x);
+    s->hold_x_m = x;
+    svsdp_force_start(&p->force, &s->force, x, p->decoupler.area_a_m2 * g.pL_Pa, s->last_ql_m3ps);
+    s->force_active = 1;
+}
+
+/* Back to position control without a bump: the reference at the actual
+ * position, the static-load estimate at the present load pressure (the
+ * damping term starts at 0) and the position integrator at the load flow
+ * commanded last, so the motion loop's first QL is the force loop's last. */
+static void leave_force(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+                        const svsdp_controller_inputs_t *in) {
+    const int ok = svsdp_finite(in->x_m) && svsdp_finite(in->pA_Pa) && svsdp_finite(in->pB_Pa);
+    const svsdp_real x = ok ? in->x_m : s->hold_x_m;
+    rest_at(p, s, x);
+    s->hold_x_m = x;
+    s->last_x_ref_m = x;
+    if (ok) {
+        svsdp_w2_t g;
+        svsdp_decoupler_w2(&p->decoupler, in->x_m, in->pA_Pa, in->pB_Pa, &g);
+        s->motion.pL_load_Pa = g.pL_Pa;
+        s->motion.load_known = 1;
+    }
+    (void)svsdp_pi_init(&p->motion.position_pi, &s->motion.pi, s->last_ql_m3ps / p->decoupler.area_a_m2);
+    s->motion.ql_m3ps = s->last_ql_m3ps;
+    s->force_active = 0;
 }
 
 /* The speed of the pressurizing strokes: 4 amplitude / period, within the
@@ -131,10 +173,18 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
     if (in->request == SVSDP_REQUEST_RESUME && s->supervisor.state == SVSDP_STATE_HOLD && s->trajectory.moving) {
         return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* the stop of the HOLD is still running */
     }
+    if (in->request == SVSDP_REQUEST_FORCE && s->supervisor.state == SVSDP_STATE_HOLD &&
+        s->hold_phase != SVSDP_HOLD_PHASE_OFF) {
+        return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* load-hold valves hold: the pumps have no say */
+    }
+    const svsdp_real setpoint = in->request == SVSDP_REQUEST_FORCE ? in->force_N : in->target_m;
     const svsdp_refusal_t refusal =
-        svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, in->target_m, in->stale, present);
+        svsdp_supervisor_request(&p->supervisor, &s->supervisor, in->request, setpoint, in->stale, present);
     if (refusal != SVSDP_REFUSAL_NONE) {
         return refusal;
+    }
+    if (s->force_active && s->supervisor.state != SVSDP_STATE_FORCE) {
+        leave_force(p, s, in); /* before a MOVE plans from the reference */
     }
     switch (in->request) {
     case SVSDP_REQUEST_ENABLE:
@@ -151,6 +201,12 @@ static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_
         break;
     case SVSDP_REQUEST_HOLD:
         (void)svsdp_trajectory_stop(&p->trajectory, &s->trajectory);
+        break;
+    case SVSDP_REQUEST_FORCE:
+        if (!s->force_active) {
+            enter_force(p, s, in);
+        }
+        svsdp_force_set(&p->force, &s->force, in->force_N);
         break;
     case SVSDP_REQUEST_RESUME:
         if (p->load_hold_concept == SVSDP_HOLD_PVLH && s->hold_phase != SVSDP_HOLD_PHASE_OFF) {
@@ -250,6 +306,45 @@ static svsdp_real hold_valve_cmd(const svsdp_controller_params_t *p, const svsdp
     return closed ? SVSDP_R(0.0) : SVSDP_R(1.0);
 }
 
+/* The bound of the load flow that brings a blocked piston's force to the
+ * load limit as a first-order lag (the pressure limit's time constant) and
+ * no further: |pL| <= F_lim / Ap with dpL/dt = QL / C_L. Returns the side
+ * bounded (+1, -1) or 0. */
+static int load_bound(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real cap_m3pPa,
+                      svsdp_real limit_N, svsdp_real *ql) {
+    const svsdp_real f = svsdp_finite(limit_N) && limit_N > SVSDP_R(0.0) ? limit_N : SVSDP_R(0.0);
+    const svsdp_real pl_max = f / p->decoupler.area_a_m2;
+    const svsdp_real k = cap_m3pPa / p->pressure_limit_time_constant_s;
+    const svsdp_real hi = k * (pl_max - g->pL_Pa), lo = k * (-pl_max - g->pL_Pa);
+    if (*ql > hi) {
+        *ql = hi;
+        return 1;
+    }
+    if (*ql < lo) {
+        *ql = lo;
+        return -1;
+    }
+    return 0;
+}
+
+/* FORCE: the force loop's load flow; the force outputs and the lost-contact
+ * monitor's verdict. */
+static svsdp_real force_flow(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+                             const svsdp_controller_inputs_t *in, const svsdp_w2_t *g, svsdp_real *cap_m3pPa,
+                             int *contact_lost, unsigned *flags, svsdp_controller_outputs_t *out) {
+    svsdp_real kad;
+    svsdp_motion_schedule(&p->motion, &p->decoupler, g, &kad, cap_m3pPa);
+    const svsdp_force_inputs_t fin = {in->x_m, g->pL_Pa, p->decoupler.area_a_m2, *cap_m3pPa, in->dt_s,
+                                      s->pressure_limited};
+    svsdp_force_outputs_t fout;
+    svsdp_force_step(&p->force, &s->force, &fin, &fout);
+    *contact_lost = fout.contact_lost;
+    *flags = fout.flags;
+    out->force_ref_N = fout.force_ref_N;
+    out->pL_load_Pa = s->motion.pL_load_Pa;
+    return fout.ql_m3ps;
+}
+
 static void safe_outputs(const svsdp_controller_params_t *p, svsdp_controller_outputs_t *out) {
     out->drive_enable = 0;
     out->wm_ref_radps = SVSDP_R(0.0);
@@ -293,6 +388,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.following_error_m = s->last_x_ref_m - in->x_m;
     sup.following_suspended = s->pressure_limited != 0;
     sup.move_finished = 0;
+    sup.contact_lost = 0;
     sup.stopped = 0;
     sup.external_faults = in->external_faults;
     sup.control_faults = 0u;
@@ -316,6 +412,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     out->pH_Pa = g.pH_Pa;
     out->h = g.h;
     int limited = 0;
+    int force_ran = 0;
 
     if (svsdp_supervisor_drive_enabled(&s->supervisor) && measured_ok && stop0_present == 0u) {
         /* the reference at the measurement time; the trajectory then
@@ -325,13 +422,17 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         }
         const svsdp_trajectory_outputs_t tout = s->reference;
         const svsdp_trajectory_inputs_t tin = {in->dt_s};
-        svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
+        const int in_force = s->supervisor.state == SVSDP_STATE_FORCE;
+        /* a move yields to the pressure or load limit: its time stands still */
+        if (!(s->pressure_limited != 0 && s->supervisor.state == SVSDP_STATE_TRACKING)) {
+            svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
+        }
         advance_hold(p, s, !tout.moving && !s->trajectory.moving, in->dt_s);
         /* after advance_hold: the end of OPENING starts the resumed move */
         sup.move_finished = !tout.moving && !s->trajectory.moving && s->hold_phase == SVSDP_HOLD_PHASE_OFF;
         sup.stopped = !tout.moving && !s->trajectory.moving;
         const svsdp_real x_ref = tout.x_m;
-        out->x_ref_m = x_ref;
+        out->x_ref_m = in_force ? in->x_m : x_ref; /* force control holds no position */
         out->v_ref_mps = tout.v_mps;
         out->a_ref_mps2 = tout.a_mps2;
 
@@ -347,28 +448,45 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             out->pH_ref_Pa = SVSDP_R(0.0); /* no level control while held */
             out->kad_m3psPa = SVSDP_R(0.0);
         } else {
-            /* motion: QL, within the pressure limit's bounds */
-            svsdp_motion_inputs_t min;
-            min.x_ref_m = x_ref;
-            min.v_ref_mps = tout.v_mps;
-            min.a_ref_mps2 = tout.a_mps2;
-            min.j_ref_mps3 = tout.j_mps3;
-            min.x_m = in->x_m;
-            min.dt_s = in->dt_s;
-            min.pi_hold = s->pressure_limited;
-            svsdp_motion_outputs_t mout;
-            svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
-            out->kad_m3psPa = mout.kad_m3psPa;
+            /* motion (or force): QL, within the load and pressure limits' bounds */
+            svsdp_real ql, cap;
+            unsigned block_flags;
+            int load_limited = 0;
+            if (in_force) {
+                ql = force_flow(p, s, in, &g, &cap, &sup.contact_lost, &block_flags, out);
+                force_ran = 1;
+                out->kad_m3psPa = SVSDP_R(0.0);
+            } else {
+                svsdp_motion_inputs_t min;
+                min.x_ref_m = x_ref;
+                min.v_ref_mps = tout.v_mps;
+                min.a_ref_mps2 = tout.a_mps2;
+                min.j_ref_mps3 = tout.j_mps3;
+                min.x_m = in->x_m;
+                min.dt_s = in->dt_s;
+                min.pi_hold = s->pressure_limited;
+                svsdp_motion_outputs_t mout;
+                svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
+                out->kad_m3psPa = mout.kad_m3psPa;
+                ql = mout.ql_m3ps;
+                cap = mout.capacitance_m3pPa;
+                block_flags = mout.flags;
+                if (in->load_limit_active) {
+                    limited = load_bound(p, &g, cap, in->load_limit_N, &ql);
+                    load_limited = limited != 0;
+                }
+            }
             svsdp_real ql_lo, ql_hi;
-            pressure_bounds(p, &g, mout.capacitance_m3pPa, in->pA_Pa, in->pB_Pa, &ql_lo, &ql_hi);
-            svsdp_real ql = mout.ql_m3ps;
+            pressure_bounds(p, &g, cap, in->pA_Pa, in->pB_Pa, &ql_lo, &ql_hi);
             if (ql > ql_hi) {
                 ql = ql_hi;
                 limited = 1;
+                load_limited = 0;
             }
             if (ql < ql_lo) {
                 ql = ql_lo; /* both over the limit: B's bound wins (lower pressures on either side) */
                 limited = -1;
+                load_limited = 0;
             }
 
             /* level: QH within the feasibility bound and the valve capacity */
@@ -405,10 +523,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             out->pH_ref_Pa = lout.pH_ref_Pa;
             out->q_av_ref_m3ps = w1.q_av_m3ps;
             out->q_bv_ref_m3ps = w1.q_bv_m3ps;
-            out->flags |= mout.flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID) |
-                          (limited != 0 ? (unsigned)SVSDP_FLAG_PRESSURE_LIMITED : 0u);
+            out->flags |= block_flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID) |
+                          (limited != 0 && !load_limited ? (unsigned)SVSDP_FLAG_PRESSURE_LIMITED : 0u) |
+                          (load_limited ? (unsigned)SVSDP_FLAG_LOAD_LIMITED : 0u);
             if (!svsdp_finite(w1.wm_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
-                ((mout.flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
+                ((block_flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
                 present |= SVSDP_FAULT_CONTROL_INVALID;
             }
         }
@@ -424,9 +543,16 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         out->pL_load_Pa = s->motion.pL_load_Pa;
     }
     s->pressure_limited = limited;
+    out->force_N = dec->area_a_m2 * g.pL_Pa;
+    if (!force_ran) {
+        out->force_ref_N = out->force_N;
+    }
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
     svsdp_supervisor_step(&p->supervisor, &s->supervisor, &sup, present);
+    if (s->force_active && s->supervisor.state != SVSDP_STATE_FORCE) {
+        leave_force(p, s, in); /* a fault, or the lost-contact stop */
+    }
     plan_stop(p, s); /* a fault reaction's stop starts with the next cycle */
     if (was_pressurizing && s->supervisor.state == SVSDP_STATE_READY) {
         /* hold where the pressurizing motion left the piston: no step in the error */
@@ -447,6 +573,8 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     s->last_x_ref_m = out->x_ref_m;
     s->last_wm_ref_radps = out->wm_ref_radps;
     s->last_q_av_ref_m3ps = out->q_av_ref_m3ps;
+    s->last_ql_m3ps = out->ql_m3ps;
     out->state = s->supervisor.state;
+    out->force_end = s->supervisor.force_end;
     out->faults = s->supervisor.faults;
 }

@@ -36,7 +36,9 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
         t->level_crossover_ratio, t->level_corner_ratio, t->level_filter_ratio, t->level_filter_damping,
         t->friction_velocity_mps, t->valve_dp_min_Pa, t->valve_capacity_margin, t->v_max_mps, t->a_max_mps2,
         t->j_max_mps3, t->following_error_max_m, t->pressure_max_Pa, t->pressure_rate_max_Paps,
-        t->position_rate_max_mps, t->pressurize_timeout_s, t->pressurize_period_s, m->hold_valve_time_constant_s};
+        t->position_rate_max_mps, t->pressurize_timeout_s, t->pressurize_period_s, m->hold_valve_time_constant_s,
+        t->force_crossover_ratio, t->force_corner_ratio, t->force_contact_stiffness_Npm, t->force_rate_max_Nps,
+        t->force_ramp_rise_s, t->force_window_m, t->force_speed_max_mps};
     for (size_t i = 0; i < sizeof must_be_positive / sizeof must_be_positive[0]; ++i) {
         if (!positive(must_be_positive[i])) {
             return SVSDP_E_PARAM;
@@ -188,6 +190,25 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     p->quick_stop_a_mps2 = t->quick_stop_a_mps2;
     p->quick_stop_j_mps3 = t->quick_stop_j_mps3;
 
+    /* force loop: the crossover a fraction of the drive's bandwidth (its
+     * lag and the sample delay take the phase above it); setpoints within
+     * what the pressure limit allows against pset in the other chamber */
+    svsdp_force_params_t *fo = &p->force;
+    fo->crossover_radps = t->force_crossover_ratio * m->drive_natural_frequency_radps;
+    fo->ti_s = t->force_corner_ratio / fo->crossover_radps;
+    fo->contact_stiffness_Npm = t->force_contact_stiffness_Npm;
+    fo->ql_max_m3ps = ql_max;
+    fo->ramp.v_max_mps = t->force_rate_max_Nps;
+    fo->ramp.a_max_mps2 = t->force_rate_max_Nps / t->force_ramp_rise_s;
+    fo->ramp.j_max_mps3 = SVSDP_R(2.0) * fo->ramp.a_max_mps2 / t->force_ramp_rise_s;
+    fo->ramp.x_max_m = ap * t->pressure_limit_Pa - ar * t->pset_Pa;
+    fo->ramp.x_min_m = -(ar * t->pressure_limit_Pa - ap * t->pset_Pa);
+    fo->window_m = t->force_window_m;
+    fo->speed_max_mps = t->force_speed_max_mps;
+    fo->speed_filter_s = SVSDP_R(1.0) / fo->crossover_radps;
+    su->force_min_N = fo->ramp.x_min_m;
+    su->force_max_N = fo->ramp.x_max_m;
+
     if (report != NULL) {
         report->bulk_modulus_Pa = beta;
         report->x_slowest_m = x_slow;
@@ -200,6 +221,10 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
         report->level_crossover_radps = le->crossover_radps;
         report->level_ti_s = le->pi.ti_s;
         report->drive_lag_s = mo->drive_lag_s;
+        report->force_crossover_radps = fo->crossover_radps;
+        report->force_ti_s = fo->ti_s;
+        report->force_min_N = fo->ramp.x_min_m;
+        report->force_max_N = fo->ramp.x_max_m;
     }
     /* the blocks' own checks have the last word */
     svsdp_controller_state_t probe;

@@ -65,10 +65,13 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
         !(p->crosscheck_ratio_min < SVSDP_R(1.0)) || !(p->crosscheck_ratio_max > SVSDP_R(1.0)) ||
         p->position_stuck_time_s < SVSDP_R(0.0) || p->pressure_stuck_time_s < SVSDP_R(0.0) ||
         (p->stop1_faults & p->stop2_faults) != 0u || ((p->stop1_faults | p->stop2_faults) & ~all_faults) != 0u ||
-        ((p->stop1_faults | p->stop2_faults) & (unsigned)SVSDP_FAULTS_STOP0_ONLY) != 0u) {
+        ((p->stop1_faults | p->stop2_faults) & (unsigned)SVSDP_FAULTS_STOP0_ONLY) != 0u ||
+        !svsdp_finite(p->force_min_N) || !svsdp_finite(p->force_max_N) || !(p->force_min_N < SVSDP_R(0.0)) ||
+        !(p->force_max_N > SVSDP_R(0.0))) {
         return SVSDP_E_PARAM;
     }
     s->state = SVSDP_STATE_DISABLED;
+    s->force_end = SVSDP_FORCE_END_NONE;
     s->pset_reached = 0;
     s->faults = 0u;
     s->time_in_state_s = SVSDP_R(0.0);
@@ -85,7 +88,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
 
 static int enabled(int32_t st) {
     return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
-           st == SVSDP_STATE_HOLD || st == SVSDP_STATE_STOPPING;
+           st == SVSDP_STATE_HOLD || st == SVSDP_STATE_STOPPING || st == SVSDP_STATE_FORCE;
 }
 
 int svsdp_supervisor_drive_enabled(const svsdp_supervisor_state_t *s) {
@@ -241,7 +244,10 @@ unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *p, const svsdp_
             f |= SVSDP_FAULT_PRESSURE_RATE;
         }
     }
-    if (svsdp_supervisor_drive_enabled(s) && s->state != SVSDP_STATE_PRESSURIZING && !in->following_suspended &&
+    /* in FORCE the position is the contact's, not a reference's: the force
+     * window watches it instead */
+    if (svsdp_supervisor_drive_enabled(s) && s->state != SVSDP_STATE_PRESSURIZING &&
+        s->state != SVSDP_STATE_FORCE && !in->following_suspended &&
         !(svsdp_fabs(in->following_error_m) <= p->following_error_max_m)) {
         f |= SVSDP_FAULT_FOLLOWING_ERROR;
     }
@@ -292,7 +298,8 @@ static svsdp_refusal_t stop_request(svsdp_supervisor_state_t *s, int32_t request
         }
         break;
     case SVSDP_REQUEST_STOP: /* HOLD is stopped already; PRESSURIZING does not move the axis */
-        if (st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING || st == SVSDP_STATE_STOPPING) {
+        if (st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING || st == SVSDP_STATE_STOPPING ||
+            st == SVSDP_STATE_FORCE) {
             begin_stop(s, SVSDP_STOP_2, 0);
         }
         break;
@@ -328,10 +335,11 @@ svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *p, svs
             return SVSDP_REFUSAL_FAULT_PRESENT;
         }
         reset_monitors(s);
+        s->force_end = SVSDP_FORCE_END_NONE;
         enter(s, SVSDP_STATE_PRESSURIZING);
         return SVSDP_REFUSAL_NONE;
     case SVSDP_REQUEST_MOVE:
-        if (st != SVSDP_STATE_READY) {
+        if (st != SVSDP_STATE_READY && st != SVSDP_STATE_FORCE) {
             return SVSDP_REFUSAL_NOT_IN_THIS_STATE;
         }
         if (!svsdp_finite(target_m)) {
@@ -343,7 +351,7 @@ svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *p, svs
         enter(s, SVSDP_STATE_TRACKING);
         return SVSDP_REFUSAL_NONE;
     case SVSDP_REQUEST_HOLD: /* stop a move, or hold the load at standstill */
-        if (st != SVSDP_STATE_TRACKING && st != SVSDP_STATE_READY) {
+        if (st != SVSDP_STATE_TRACKING && st != SVSDP_STATE_READY && st != SVSDP_STATE_FORCE) {
             return SVSDP_REFUSAL_NOT_IN_THIS_STATE;
         }
         enter(s, SVSDP_STATE_HOLD);
@@ -353,6 +361,26 @@ svsdp_refusal_t svsdp_supervisor_request(const svsdp_supervisor_params_t *p, svs
             return SVSDP_REFUSAL_NOT_IN_THIS_STATE;
         }
         enter(s, SVSDP_STATE_TRACKING);
+        return SVSDP_REFUSAL_NONE;
+    case SVSDP_REQUEST_FORCE: /* a new setpoint in FORCE, or a switch from position control */
+        if (st != SVSDP_STATE_READY && st != SVSDP_STATE_TRACKING && st != SVSDP_STATE_HOLD &&
+            st != SVSDP_STATE_FORCE) {
+            return SVSDP_REFUSAL_NOT_IN_THIS_STATE;
+        }
+        if (!svsdp_finite(target_m)) {
+            return SVSDP_REFUSAL_TARGET_INVALID;
+        }
+        if (target_m < p->force_min_N || target_m > p->force_max_N) {
+            return SVSDP_REFUSAL_TARGET_BEYOND_LIMIT;
+        }
+        s->force_end = SVSDP_FORCE_END_NONE;
+        enter(s, SVSDP_STATE_FORCE);
+        return SVSDP_REFUSAL_NONE;
+    case SVSDP_REQUEST_RELEASE:
+        if (st != SVSDP_STATE_FORCE) {
+            return SVSDP_REFUSAL_NOT_IN_THIS_STATE;
+        }
+        enter(s, SVSDP_STATE_READY);
         return SVSDP_REFUSAL_NONE;
     case SVSDP_REQUEST_RESET_FAULT:
         if (st != SVSDP_STATE_FAULT) {
@@ -416,6 +444,9 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
     }
     if (s->state == SVSDP_STATE_PRESSURIZING && s->pset_reached && in->stopped) {
         enter(s, SVSDP_STATE_READY);
+    } else if (s->state == SVSDP_STATE_FORCE && in->contact_lost) {
+        s->force_end = SVSDP_FORCE_END_CONTACT_LOST;
+        begin_stop(s, SVSDP_STOP_2, 0);
     } else if (s->state == SVSDP_STATE_TRACKING && in->move_finished) {
         enter(s, SVSDP_STATE_READY);
     } else if (s->state == SVSDP_STATE_STOPPING && in->stopped) {
@@ -452,14 +483,15 @@ svsdp_state_t svsdp_supervisor_step(const svsdp_supervisor_params_t *p, svsdp_su
 
 const char *svsdp_state_name(int state) {
     static const char *const names[SVSDP_STATE_COUNT] = {"DISABLED", "PRESSURIZING", "READY", "TRACKING",
-                                                         "HOLD",     "FAULT",        "STOPPING"};
+                                                         "HOLD",     "FAULT",        "STOPPING", "FORCE"};
     return (state >= 0 && state < SVSDP_STATE_COUNT) ? names[state] : "?";
 }
 
 const char *svsdp_request_name(int request) {
     static const char *const names[SVSDP_REQUEST_COUNT] = {"none",   "enable",      "disable",
                                                            "move",   "hold",        "resume",
-                                                           "reset_fault", "stop",   "quick_stop"};
+                                                           "reset_fault", "stop",   "quick_stop",
+                                                           "force",  "release"};
     return (request >= 0 && request < SVSDP_REQUEST_COUNT) ? names[request] : "?";
 }
 

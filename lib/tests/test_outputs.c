@@ -182,6 +182,8 @@ static void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t *tp) {
     t.quick_stop_a_mps2 = 2.0, t.quick_stop_j_mps3 = 50.0;
     t.stop1_faults = SVSDP_FAULT_FOLLOWING_ERROR | SVSDP_FAULT_EXTERNAL;
     t.stop2_faults = 0u;
+    t.force_crossover_ratio = 0.1, t.force_corner_ratio = 4.0, t.force_contact_stiffness_Npm = 5.0e7;
+    t.force_rate_max_Nps = 1.0e5, t.force_ramp_rise_s = 0.03, t.force_window_m = 2.0e-3, t.force_speed_max_mps = 0.02;
     *mp = m;
     *tp = t;
 }
@@ -595,6 +597,49 @@ static void motion_on_nan(void **unused) {
     }
 }
 
+static void force_on_nan(void **unused) {
+    (void)unused;
+    const char *what = "svsdp_force_step";
+    static const svsdp_field_t fin[] = SVSDP_FIELDS_svsdp_force_inputs_t;
+    static const svsdp_field_t fout[] = SVSDP_FIELDS_svsdp_force_outputs_t;
+    svsdp_controller_params_t cp;
+    bench_params(&cp);
+    assert_int_equal(svsdp_force_check(&cp.force), SVSDP_OK);
+    svsdp_force_state_t s;
+    svsdp_force_start(&cp.force, &s, SVSDP_R(0.4), SVSDP_R(1000.0), SVSDP_R(1e-6));
+    svsdp_force_set(&cp.force, &s, SVSDP_R(15000.0));
+    const svsdp_force_inputs_t good = {SVSDP_R(0.4), SVSDP_R(3.0e6), cp.decoupler.area_a_m2, SVSDP_R(1.2e-12),
+                                       SVSDP_R(1e-3), 0};
+    svsdp_force_outputs_t o;
+    for (int i = 0; i < 50; ++i) {
+        svsdp_force_step(&cp.force, &s, &good, &o);
+    }
+    assert_true(o.ql_m3ps != SVSDP_R(0.0) && o.force_ref_N > SVSDP_R(1000.0) && o.flags == 0u);
+    char fcase[80];
+    for (size_t k = 0;; ++k) {
+        svsdp_force_inputs_t in = good;
+        const target_t tg[] = {{"in", &in, fin}};
+        if (!put_nan(tg, 1, k, fcase, sizeof fcase)) {
+            break;
+        }
+        svsdp_force_state_t sa = s, sb = s;
+        svsdp_force_outputs_t a, b;
+        memset(&a, SENTINEL_A, sizeof a);
+        memset(&b, SENTINEL_B, sizeof b);
+        svsdp_force_step(&cp.force, &sa, &in, &a);
+        svsdp_force_step(&cp.force, &sb, &in, &b);
+        check_written(what, fcase, fout, &a, &b);
+        check_finite(what, fcase, fout, &a);
+        expect(a.ql_m3ps, s.integral_m3ps);
+        expect(a.force_ref_N, s.setpoint.x_m);
+        expect(a.force_N, 0.0);
+        expect(a.error_N, 0.0);
+        assert_int_equal(a.contact_lost, 0);
+        expect(a.flags, SVSDP_FLAG_INPUT_INVALID);
+        assert_memory_equal(&sa, &s, sizeof s);
+    }
+}
+
 /* ---- supervisor and controller ------------------------------------------ */
 
 #define X0 0.35
@@ -844,6 +889,7 @@ int main(void) {
         cmocka_unit_test(w1_on_nan),
         cmocka_unit_test(level_on_nan),
         cmocka_unit_test(motion_on_nan),
+        cmocka_unit_test(force_on_nan),
         cmocka_unit_test(supervisor_on_nan),
         cmocka_unit_test(controller_on_nan),
         cmocka_unit_test(design_and_controller_init_write_every_field),

@@ -120,10 +120,11 @@ static void write_design(FILE *f, const svsdp_design_report_t *d) {
     fprintf(f, "  \"design\": {\"bulk_modulus_Pa\": %.17g, \"x_slowest_m\": %.17g, \"h_slowest\": %.17g, "
                "\"omega_h_min_radps\": %.17g, \"kad_slowest_m3psPa\": %.17g, \"ql_max_m3ps\": %.17g, "
                "\"position_kp_ps\": %.17g, \"position_ti_s\": %.17g, \"level_crossover_radps\": %.17g, "
-               "\"level_ti_s\": %.17g, \"drive_lag_s\": %.17g},\n",
+               "\"level_ti_s\": %.17g, \"drive_lag_s\": %.17g, \"force_crossover_radps\": %.17g, "
+               "\"force_ti_s\": %.17g, \"force_min_N\": %.17g, \"force_max_N\": %.17g},\n",
             d->bulk_modulus_Pa, d->x_slowest_m, d->h_slowest, d->omega_h_min_radps, d->kad_slowest_m3psPa,
             d->ql_max_m3ps, d->position_kp_ps, d->position_ti_s, d->level_crossover_radps, d->level_ti_s,
-            d->drive_lag_s);
+            d->drive_lag_s, d->force_crossover_radps, d->force_ti_s, d->force_min_N, d->force_max_N);
 }
 
 static void write_summary(const char *path, const rt_runtime_t *rt, const rt_status_t *st,

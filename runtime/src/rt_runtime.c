@@ -380,6 +380,10 @@ void rt_run(rt_runtime_t *rt) {
         cin.dt_s = cfg->period_s;
         cin.request = (int32_t)req.request;
         cin.target_m = req.target_m;
+        /* force requests come from the program only (no operator command yet); no load limit */
+        cin.force_N = from_program ? (svsdp_real)svsdp_program_force_N(&rt->program, &cfg->program) : (svsdp_real)NAN;
+        cin.load_limit_active = 0;
+        cin.load_limit_N = SVSDP_R(0.0);
         cin.stale = rt->in.stale;
         cin.held = rt->in.held;
         cin.drive_status = rt->in.drive_status;

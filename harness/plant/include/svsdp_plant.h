@@ -91,6 +91,7 @@ typedef struct {
     double p_pilot_a_Pa, p_pilot_b_Pa; /* POCV: pilot pressure on valve A (the
                                         lagged line B) and on B; 0 otherwise */
     double beta_a_Pa, beta_b_Pa; /* effective bulk moduli */
+    double contact_force_N;  /* the workpiece's push back on the piston (>= 0; params contact.*) */
     /* flags of the last step: 1 when the condition occurred */
     int speed_ref_clamped;
     int valve_cmd_clamped;

@@ -186,6 +186,17 @@ inline double end_stop_force(const svsdp_plant_params_t &p, double x, double v) 
     return 0.0;
 }
 
+// A workpiece met when extending past contact_position_m: a one-sided
+// spring-damper that only pushes back (never pulls the piston).
+inline double contact_force(const svsdp_plant_params_t &p, double x, double v) {
+    const double pen = x - p.contact_position_m;
+    if (p.contact_stiffness_Npm <= 0.0 || pen <= 0.0) {
+        return 0.0;
+    }
+    const double f = p.contact_stiffness_Npm * pen + p.contact_damping_Nspm * v;
+    return f > 0.0 ? -f : 0.0;
+}
+
 }  // namespace svsdp
 
 #endif

@@ -384,7 +384,8 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, dou
 
     const double f_fric = svsdp::friction(p, v);
     const double f_stop = svsdp::end_stop_force(p, x, v);
-    const double acc = (pA * Ap - pB * Ar - f_fric - h.f_ext + f_stop) / p.moving_mass_kg;
+    const double f_contact = svsdp::contact_force(p, x, v);
+    const double acc = (pA * Ap - pB * Ar - f_fric - h.f_ext + f_stop + f_contact) / p.moving_mass_kg;
 
     // Drive: second-order speed loop, acceleration bounded by its own limit
     // and by the torque left after the pump load (the pumps see the lines).
@@ -469,6 +470,7 @@ void derivative(const svsdp_plant_model_t &m, const State &s, const Held &h, dou
     out->beta_b_Pa = beta_b;
     out->drive_limited = (a > a_hi || a < a_lo) ? 1 : 0;
     out->end_stop_contact = f_stop != 0.0 ? 1 : 0;
+    out->contact_force_N = -f_contact;
 }
 
 // Backward Euler for the P2 manifold node with its port pressure (pA, or

@@ -62,7 +62,7 @@ def margins_figure(path: str | pathlib.Path, table: dict) -> None:
     """Phase and gain margins over the stroke, one line per loop and pressure."""
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     pressures = sorted({row["p0_Pa"] for row in table["loops"]})
-    for loop, style in (("motion", "-"), ("level", "--")):
+    for loop, style in (("motion", "-"), ("level", "--"), ("force", ":")):
         for k, p0 in enumerate(pressures):
             rows = [r for r in table["loops"] if r["loop"] == loop and r["p0_Pa"] == p0]
             x = [r["x_m"] for r in rows]

@@ -100,17 +100,20 @@ def cmd_rga(args) -> int:
 def cmd_margins(args) -> int:
     import numpy as np
 
-    from ..analysis.loops import margin_table
+    from ..analysis.loops import LOOPS, margin_table
 
     plant, ctrl = _plant_and_controller(args)
     pressures = args.p0 or [4.0e5, 30.0e5, 100.0e5]
     table = margin_table(plant, ctrl, np.linspace(args.x_range[0], args.x_range[1], args.n), pressures,
-                         args.delay, args.direction, progress=not args.quiet)
+                         args.delay, args.direction, progress=not args.quiet, loops=LOOPS,
+                         contact_stiffness_Npm=args.contact_stiffness)
     _write_json(args.json, table)
     if args.plot:
         from ..analysis.linear_plots import margins_figure
         margins_figure(args.plot, table)
-    for loop in ("motion", "level"):
+    print(f"force loop on a contact of {table['contact_stiffness_Npm']:.3g} N/m, "
+          f"damping {table['contact_damping_Nspm']:.3g} N*s/m")
+    for loop in LOOPS:
         for p0 in pressures:
             rows = [r for r in table["loops"] if r["loop"] == loop and r["p0_Pa"] == p0]
             pm = min(rows, key=lambda r: r["pm_deg"])
@@ -156,13 +159,15 @@ def register(subparsers) -> None:
     common(rga)
     rga.set_defaults(func=cmd_rga)
 
-    mar = tools.add_parser("margins", help="gain and phase margins of the motion and level loops")
+    mar = tools.add_parser("margins", help="gain and phase margins of the motion, level and force loops")
     mar.add_argument("--p0", type=float, action="append", metavar="P_Pa",
                      help="linearisation pressure [Pa], repeatable (default 4, 30 and 100 bar)")
     mar.add_argument("--x-range", type=float, nargs=2, default=(0.05, 0.65), metavar=("MIN_m", "MAX_m"))
     mar.add_argument("--n", type=int, default=13, help="number of positions (default 13)")
     mar.add_argument("--delay", type=float, default=1.0e-3, metavar="S",
                      help="controller delay as a 2nd-order Pade approximant [s] (default 1 ms; 0: none)")
+    mar.add_argument("--contact-stiffness", type=float, default=None, metavar="N_per_m",
+                     help="the workpiece the force loop presses (default: controller.yaml force.contact_stiffness)")
     common(mar)
     mar.set_defaults(func=cmd_margins)
 

@@ -54,6 +54,8 @@ def cmd_simulate(args) -> int:
               f"lower chamber after that >= {info['min_lower_chamber_after_pset_Pa'] / 1e5:.1f} bar")
     if "energy_in_J" in info:
         _print_energy(info)
+    if "force_control" in info:
+        _print_force(info["force_control"])
     for flag, target in (("summary", args.summary), ("MCAP log", args.mcap), ("plot", args.plot),
                          ("load-hold plot", hold_plot)):
         if target:
@@ -68,6 +70,18 @@ def _print_energy(info: dict) -> None:
           (f"; hold {info['hold_window_s'][0]:.2f}-{info['hold_window_s'][1]:.2f} s: "
            f"{info['hold_power_W']:.1f} W, drift {info['hold_drift_m'] * 1e3:.3f} mm"
            if info.get("hold_window_s") else ""))
+
+
+def _print_force(fc: dict) -> None:
+    for s in fc["switches"]:
+        print(f"  force {s['setpoint_N'] / 1e3:.1f} kN at {s['t_s']:.3f} s (from {s['force_at_switch_N'] / 1e3:.2f} kN): "
+              f"error {s['force_error_at_settle_fraction'] * 100:.2f} % {fc['settle_s']} s after, "
+              f"overshoot {s['overshoot_fraction_of_step'] * 100:.2f} % of the step; steps at the switch: "
+              f"x {s['max_position_step_m'] * 1e6:.2f} um, wm_ref {s['max_speed_command_step_radps']:.2f} rad/s")
+    for s in fc["leaving"]:
+        print(f"  {s['request']} at {s['t_s']:.3f} s: steps x {s['max_position_step_m'] * 1e6:.2f} um, "
+              f"wm_ref {s['max_speed_command_step_radps']:.2f} rad/s"
+              + ("; contact lost" if fc["contact_lost"] else ""))
 
 
 def _print_vcd(sc, info: dict, args) -> None:

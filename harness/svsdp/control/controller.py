@@ -123,14 +123,20 @@ class Controller:
             raise ValueError(f"svsdp_controller_init failed (code {rc})")
 
     def step(self, x_m, pA_Pa, pB_Pa, wm_radps, dt_s, request: str = "none", target_m: float = math.nan,
-             external_faults: int = 0, stale: int = 0, drive_status: int | None = None, held: int = 0):
+             external_faults: int = 0, stale: int = 0, drive_status: int | None = None, held: int = 0,
+             force_N: float = math.nan, load_limit_N: float | None = None):
         """One cycle. drive_status None: a drive whose power stage follows
         its enable command at once and never faults (the simulated one).
-        stale, held: SVSDP_STALE_* bits (supervisor.h)."""
+        stale, held: SVSDP_STALE_* bits (supervisor.h). force_N: the
+        setpoint of a "force" request (N); load_limit_N: the load limit
+        (N), None for none."""
         i = self.inputs
         i.x_m, i.pA_Pa, i.pB_Pa, i.wm_radps, i.dt_s = x_m, pA_Pa, pB_Pa, wm_radps, dt_s
         i.request = REQUESTS[request]
         i.target_m = target_m
+        i.force_N = force_N
+        i.load_limit_active = 0 if load_limit_N is None else 1
+        i.load_limit_N = 0.0 if load_limit_N is None else load_limit_N
         i.external_faults = external_faults
         i.stale = stale
         i.held = held

@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from ..energy import metrics as energy
+from . import force_metrics
 from ..control.controller import DRIVE_ENABLED, DRIVE_LIMIT, HOLD_PHASES, REQUESTS, STATES, Controller, fault_names
 from .cstruct import dtype_of, to_record
 from .plant import OUTPUT_DTYPE, Plant, PlantError, ffi as plant_ffi, lib as plant_lib
@@ -32,8 +33,10 @@ class Program:
         plant_lib.svsdp_program_start(self._program, 0)
 
     def next_request(self, t_s: float, state: int):
-        """The request for this cycle, as (name, target_m), or None."""
+        """The request for this cycle, as (name, target_m), or None; the
+        setpoint of a force request is then in force_N."""
         code = plant_lib.svsdp_program_next(self._program, self._scenario, t_s, state, self._target)
+        self.force_N = plant_lib.svsdp_program_force_N(self._program, self._scenario) if code else math.nan
         return (REQUEST_NAMES[code], self._target[0]) if code else None
 
     @property
@@ -119,7 +122,8 @@ def run_rollout(scenario: Scenario, plant: Plant, controller: Controller, progre
     requests, refusals = _events(scenario, request, target, ctrl_log["refusal"])
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(state.plant.cavitation_events), "refusals": refusals, "requests": requests,
-            "sequence_done": not lib.svsdp_program_running(ffi.addressof(state.program), scenario.program)}
+            "sequence_done": not lib.svsdp_program_running(ffi.addressof(state.program), scenario.program),
+            "areas_m2": (plant.area_a_m2, plant.area_b_m2)}
 
 
 def run_closed_loop_per_cycle(scenario: Scenario, plant: Plant, controller: Controller,
@@ -154,7 +158,7 @@ def run_closed_loop_per_cycle(scenario: Scenario, plant: Plant, controller: Cont
             drive_status = ((DRIVE_ENABLED if controller.outputs.drive_enable else 0)
                             | (DRIVE_LIMIT if meas.drive_limited else 0))
             out = controller.step(meas.x_m, meas.pA_Pa, meas.pB_Pa, meas.wm_radps, period, name, target,
-                                  drive_status=drive_status)
+                                  drive_status=drive_status, force_N=sequencer.force_N)
             if request:
                 requests.append({"t_s": t_s, "request": name, "target_m": target})
             if request and out.refusal != 0:
@@ -168,10 +172,18 @@ def run_closed_loop_per_cycle(scenario: Scenario, plant: Plant, controller: Cont
     wall = time.perf_counter() - start
     return {"log": plant_log, "controller": ctrl_log, "wall_time_s": wall, "dt_s": plant.dt_s,
             "cavitation_events": int(plant.state.cavitation_events), "refusals": refusals,
-            "requests": requests, "sequence_done": sequencer.done}
+            "requests": requests, "sequence_done": sequencer.done, "areas_m2": (plant.area_a_m2, plant.area_b_m2)}
 
 
 MOVING_STATES = (STATES.index("TRACKING"), STATES.index("HOLD"))
+
+
+def force_setpoints_N(scenario: Scenario) -> list[float]:
+    """The setpoints of the program's force requests, in order."""
+    program = scenario.program
+    return [program.steps[i].force_N for i in range(program.length)
+            if program.steps[i].kind == plant_lib.SVSDP_STEP_REQUEST
+            and program.steps[i].request == REQUESTS["force"]]
 
 
 def summary(scenario: Scenario, result: dict) -> dict:
@@ -212,6 +224,11 @@ def summary(scenario: Scenario, result: dict) -> dict:
         outside = enabled & ~inside
         info["max_abs_tracking_error_outside_hold_m"] = \
             float(np.max(np.abs(error[outside]))) if outside.any() else math.nan
+    if "areas_m2" in result:
+        forcing = force_metrics.summary(result.get("requests", []), force_setpoints_N(scenario), log, ctrl,
+                                        scenario.control_period_s, *result["areas_m2"])
+        if forcing is not None:
+            info["force_control"] = forcing
     numeric = [name for name in ctrl.dtype.names if ctrl.dtype[name].kind == "f"]
     info["nan_detected"] = bool(info["nan_detected"] or any(not np.all(np.isfinite(ctrl[n])) for n in numeric))
     return info

@@ -83,6 +83,11 @@ typedef struct {
     double hold_valve_seat_overlap;       /* PVLH spool travel before the seat lifts, 1 */
     double hold_pilot_ratio;              /* POCV pilot area ratio, 1 */
     double hold_pilot_time_constant_s;    /* POCV pilot piston lag */
+    /* a workpiece the piston meets when extending (press-fit): a one-sided
+     * spring-damper at contact_position_m; stiffness 0 = none */
+    double contact_position_m;
+    double contact_stiffness_Npm;
+    double contact_damping_Nspm;
     /* integration */
     double integration_step_s;        /* the step the harness uses */
     /* not in the parameter table (not a quantity): which load-hold valves

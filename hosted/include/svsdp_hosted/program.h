@@ -26,7 +26,7 @@ extern "C" {
 
 /* The kind of a step. */
 enum {
-    SVSDP_STEP_REQUEST = 0,    /* issue request (svsdp_request_t) with target_m for a move */
+    SVSDP_STEP_REQUEST = 0,    /* issue request (svsdp_request_t) with target_m for a move, force_N for force */
     SVSDP_STEP_WAIT = 1,       /* wait seconds from when the step is reached */
     SVSDP_STEP_WAIT_STATE = 2, /* wait until the controller state is `state` */
     SVSDP_STEP_WAIT_UNTIL = 3  /* wait until the run's time is seconds */
@@ -39,6 +39,7 @@ typedef struct {
     int32_t reserved;
     double target_m; /* for a move; NaN otherwise */
     double seconds;  /* for the waits, s */
+    double force_N;  /* for a force request (setpoint, N, positive extending); NaN otherwise */
 } svsdp_program_step_t;
 
 /* The scenario's modes. */
@@ -65,7 +66,9 @@ const svsdp_config_key_t *svsdp_scenario_table(size_t *count);
 
 /* Load a scenario file, with overrides of its quantities (e.g.
  * "initial.position"). A sequence is allowed only in closed-loop mode; a
- * move needs a target, other requests none. 0, or -1 with err. */
+ * move needs a target, a force request a force (N, within +-1e6 N: the
+ * controller refuses what its design does not allow), other requests
+ * neither. 0, or -1 with err. */
 int svsdp_scenario_load(const char *path, const svsdp_config_override_t *overrides, size_t n_overrides,
                         svsdp_scenario_t *scenario, svsdp_config_error_t *err);
 
@@ -91,6 +94,9 @@ int svsdp_program_running(const svsdp_program_t *p, const svsdp_scenario_t *s);
  * state. Steps whose condition holds are passed in the same call. O(steps)
  * at most, no allocation. */
 int svsdp_program_next(svsdp_program_t *p, const svsdp_scenario_t *s, double t_s, int state, double *target_m);
+/* The force setpoint (N) of the request svsdp_program_next returned last,
+ * NaN unless it was a force request. O(1). */
+double svsdp_program_force_N(const svsdp_program_t *p, const svsdp_scenario_t *s);
 
 #ifdef __cplusplus
 }

@@ -24,7 +24,14 @@
  * pressure_limit_time_constant_s and no further: the motion yields before
  * the relief valves open; while it is bounded the position integrator holds,
  * the following error is not monitored and SVSDP_FLAG_PRESSURE_LIMITED is
- * set. Controlled stops (STOPPING) decelerate along the trajectory's fastest
+ * set; a move's trajectory pauses meanwhile (its time stands still: the
+ * move stays active and goes on where it stopped once the bound lets go).
+ * Load limit (PLCopen Part 6 MC_LimitLoad): with inputs load_limit_active
+ * set, QL is bounded the same way so that |F| = Ap |pL| approaches
+ * load_limit_N and no further (SVSDP_FLAG_LOAD_LIMITED, the same pause and
+ * anti-windup); a load_limit_N that is not finite or negative is taken as 0 N
+ * (the motion yields to any load). Not applied in FORCE. A zeroed inputs
+ * struct has no load limit. Controlled stops (STOPPING) decelerate along the trajectory's fastest
  * jerk-limited stop: with the trajectory's limits for STOP 2, with
  * quick_stop_a_mps2 / quick_stop_j_mps3 for STOP 1.
  *
@@ -43,12 +50,24 @@
  *         load-hold valves first with the loops running from their frozen
  *         states and starts the move only when they are open. In DISABLED
  *         and FAULT the load-hold valves are closed: the load stays clamped.
+ * Force control (FORCE state, svsdp/force.h; docs/control.md "Force
+ * control"): a FORCE request (setpoint force_N, N, positive extending) from
+ * READY, TRACKING or HOLD (not while PVLH/POCV valves hold: refused
+ * NOT_IN_THIS_STATE) switches bumplessly to the force loop: the setpoint
+ * ramps from the measured force Ap pL, the loop's integral starts at the load
+ * flow commanded last. A FORCE in FORCE changes the target. Leaving it
+ * (RELEASE, MOVE, HOLD, STOP, QUICK_STOP, DISABLE, a fault, lost contact)
+ * takes the position reference at the actual position with the motion
+ * loop's static-load estimate at the present load pressure and its
+ * integrator at the load flow commanded last, so neither the position
+ * reference nor the speed command jumps.
  * Cost: O(1) per step; see `make bench` for instructions per step.
  */
 #ifndef SVSDP_CONTROLLER_H
 #define SVSDP_CONTROLLER_H
 
 #include "svsdp/decoupler.h"
+#include "svsdp/force.h"
 #include "svsdp/level.h"
 #include "svsdp/motion.h"
 #include "svsdp/supervisor.h"
@@ -67,6 +86,7 @@ typedef struct {
     svsdp_valve_params_t valve;          /* both proportional valves */
     svsdp_trajectory_params_t trajectory;
     svsdp_supervisor_params_t supervisor;
+    svsdp_force_params_t force;          /* its setpoint range: supervisor.force_min_N .. force_max_N */
     svsdp_real valve_capacity_margin;  /* fraction of the full-open flow QH may ask for, (0, 1] */
     svsdp_real safe_valve_a_cmd;         /* valve commands in DISABLED and FAULT, [0, 1] */
     svsdp_real safe_valve_b_cmd;
@@ -116,6 +136,9 @@ typedef struct {
     svsdp_real last_q_av_ref_m3ps;
     int pressure_limited;                /* last cycle: +1 QL bounded by pA, -1 by pB, 0 free */
     int32_t stop_planned;                /* svsdp_stop_category_t the trajectory's stop was planned for, -1 none */
+    svsdp_force_state_t force;           /* the force loop (valid in FORCE) */
+    int force_active;                    /* the force loop ran last (for the switch back) */
+    svsdp_real last_ql_m3ps;             /* last cycle's load flow command (bumpless switches) */
 } svsdp_controller_state_t;
 
 typedef struct {
@@ -123,6 +146,9 @@ typedef struct {
     svsdp_real dt_s;                         /* time since the last step, > 0 */
     int32_t request;                         /* svsdp_request_t: SVSDP_REQUEST_NONE most cycles */
     svsdp_real target_m;                     /* for SVSDP_REQUEST_MOVE */
+    svsdp_real force_N;                      /* for SVSDP_REQUEST_FORCE: setpoint, N, positive extending */
+    int load_limit_active;                   /* 1: |force| limited to load_limit_N while the motion loop runs */
+    svsdp_real load_limit_N;                 /* >= 0 (NaN or < 0: taken as 0 N) */
     unsigned stale;                          /* SVSDP_STALE_*: measurements not (yet) fresh */
     unsigned held;                           /* SVSDP_STALE_* bits: not refreshed this cycle, within the timeout */
     unsigned drive_status;                   /* SVSDP_DRIVE_*: the drive's enabled and fault bits */
@@ -142,6 +168,10 @@ typedef struct {
     svsdp_real q_av_ref_m3ps, q_bv_ref_m3ps;
     svsdp_real kad_m3psPa, h;
     svsdp_real pL_load_Pa;                   /* static load pressure estimate (motion) */
+    svsdp_real force_N;                      /* piston force Ap pL = AA pA - AB pB, N (the hold position's
+                                                W2 on invalid measurements: 0) */
+    svsdp_real force_ref_N;                  /* FORCE: the ramp's setpoint; otherwise force_N */
+    int32_t force_end;                       /* svsdp_force_end_t */
     int32_t hold_phase;                      /* svsdp_hold_phase_t */
     int32_t state;                           /* svsdp_state_t */
     unsigned faults;                         /* latched SVSDP_FAULT_* */

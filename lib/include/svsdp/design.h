@@ -12,6 +12,12 @@
  * scheduled with C_H(x) for a crossover of level_crossover_ratio times the
  * valve bandwidth; PI corner level_corner_ratio below; second-order filter
  * at level_filter_ratio times the valve bandwidth.
+ * Force loop (svsdp/force.h): QL -> pL ~ 1/(C_eff s), C_eff = C_L + Ap^2/k_c,
+ * gain scheduled with C_eff(x) for a crossover of force_crossover_ratio
+ * times the drive's natural frequency (the drive's lag and the sample delay
+ * bound it); PI corner force_corner_ratio below; the setpoint ramps at
+ * force_rate_max with the rate rising in force_ramp_rise_s; the setpoint
+ * range is what the pressure limit allows against pset on the other side.
  * beta is the entrained-air bulk modulus at pset. Cost: init-time only
  * (a scan of 64 positions, pow()).
  */
@@ -75,6 +81,14 @@ typedef struct {
     svsdp_real pressure_limit_Pa, pressure_limit_time_constant_s;
     svsdp_real quick_stop_a_mps2, quick_stop_j_mps3;
     unsigned stop1_faults, stop2_faults;  /* fault reactions (SVSDP_FAULT_* masks); others STOP 0 */
+    /* force control (svsdp/force.h) */
+    svsdp_real force_crossover_ratio;     /* force loop crossover / drive natural frequency */
+    svsdp_real force_corner_ratio;        /* crossover / PI corner */
+    svsdp_real force_contact_stiffness_Npm; /* contact stiffness the loop is designed for */
+    svsdp_real force_rate_max_Nps;        /* setpoint ramp rate */
+    svsdp_real force_ramp_rise_s;         /* time the ramp's rate takes to rise to force_rate_max */
+    svsdp_real force_window_m;            /* lost contact: travel beyond this ... */
+    svsdp_real force_speed_max_mps;       /* ... or a speed beyond this */
 } svsdp_design_targets_t;
 
 /* What the design found (for reports and tests). */
@@ -88,6 +102,8 @@ typedef struct {
     svsdp_real position_kp_ps, position_ti_s;
     svsdp_real level_crossover_radps, level_ti_s;
     svsdp_real drive_lag_s;
+    svsdp_real force_crossover_radps, force_ti_s;  /* the force loop */
+    svsdp_real force_min_N, force_max_N;           /* allowed FORCE setpoints */
 } svsdp_design_report_t;
 
 /* Fill params from model and targets; report may be NULL. Returns SVSDP_OK,

@@ -18,6 +18,11 @@
  *     STOP 2: STOPPING (normal deceleration) --> FAULT holding the position
  *             with the drive enabled (PLCopen ErrorStop with power on);
  *     a stronger (lower) category arriving during a stop takes over at once
+ *   READY, TRACKING, HOLD (concept none or not yet held) --FORCE(setpoint)--> FORCE (force control,
+ *   svsdp/force.h) --RELEASE--> READY holding the actual position; FORCE --MOVE--> TRACKING,
+ *   --HOLD--> HOLD, STOP/QUICK_STOP/DISABLE as in any enabled state; FORCE --(lost contact:
+ *   the piston left the force window or moved too fast)--> STOPPING (category 2) --> READY,
+ *   force_end = SVSDP_FORCE_END_CONTACT_LOST (a stop with a name, no fault)
  *   FAULT --RESET_FAULT (conditions gone)--> DISABLED (READY when holding)
  *   DISABLED does not latch a fault: ENABLE is refused (INPUTS_NOT_READY
  *   while a measurement is stale, FAULT_PRESENT while a condition is there).
@@ -53,9 +58,10 @@ typedef enum {
     SVSDP_STATE_TRACKING = 3,
     SVSDP_STATE_HOLD = 4,
     SVSDP_STATE_FAULT = 5,
-    SVSDP_STATE_STOPPING = 6       /* a controlled stop (category 1 or 2) runs */
+    SVSDP_STATE_STOPPING = 6,      /* a controlled stop (category 1 or 2) runs */
+    SVSDP_STATE_FORCE = 7          /* force control (svsdp/force.h) */
 } svsdp_state_t;
-#define SVSDP_STATE_COUNT 7
+#define SVSDP_STATE_COUNT 8
 
 typedef enum {
     SVSDP_REQUEST_NONE = 0,
@@ -66,9 +72,17 @@ typedef enum {
     SVSDP_REQUEST_RESUME = 5,
     SVSDP_REQUEST_RESET_FAULT = 6,
     SVSDP_REQUEST_STOP = 7,        /* STOP 2: decelerate, stay enabled holding the position */
-    SVSDP_REQUEST_QUICK_STOP = 8   /* STOP 1: quick-stop deceleration, then disabled */
+    SVSDP_REQUEST_QUICK_STOP = 8,  /* STOP 1: quick-stop deceleration, then disabled */
+    SVSDP_REQUEST_FORCE = 9,       /* force control with a setpoint (N, positive pushing: extending) */
+    SVSDP_REQUEST_RELEASE = 10     /* FORCE -> READY: position control at the actual position */
 } svsdp_request_t;
-#define SVSDP_REQUEST_COUNT 9
+#define SVSDP_REQUEST_COUNT 11
+
+/* Why force control ended by itself (svsdp_supervisor_state_t.force_end). */
+typedef enum {
+    SVSDP_FORCE_END_NONE = 0,         /* in force control, never in it, or left by a request */
+    SVSDP_FORCE_END_CONTACT_LOST = 1  /* the lost-contact monitor stopped it (STOP 2, then READY) */
+} svsdp_force_end_t;
 
 /* IEC 60204-1 stop categories (the fault reaction of each fault). */
 typedef enum { SVSDP_STOP_0 = 0, SVSDP_STOP_1 = 1, SVSDP_STOP_2 = 2 } svsdp_stop_category_t;
@@ -77,11 +91,11 @@ typedef enum {
     SVSDP_REFUSAL_NONE = 0,            /* accepted (or no request) */
     SVSDP_REFUSAL_NOT_IN_THIS_STATE = 1,
     SVSDP_REFUSAL_FAULT_PRESENT = 2,   /* a fault condition is present now */
-    SVSDP_REFUSAL_TARGET_INVALID = 3,  /* NaN/inf target */
+    SVSDP_REFUSAL_TARGET_INVALID = 3,  /* NaN/inf target (a MOVE's position, a FORCE's setpoint) */
     SVSDP_REFUSAL_UNKNOWN_REQUEST = 4,
     SVSDP_REFUSAL_IN_FAULT = 5,        /* a request other than a stop or RESET_FAULT while in FAULT */
     SVSDP_REFUSAL_INPUTS_NOT_READY = 6,  /* a measurement has not arrived or is stale */
-    SVSDP_REFUSAL_TARGET_BEYOND_LIMIT = 7 /* outside the software end limits */
+    SVSDP_REFUSAL_TARGET_BEYOND_LIMIT = 7 /* outside the software end limits (MOVE) or the force range (FORCE) */
 } svsdp_refusal_t;
 #define SVSDP_REFUSAL_COUNT 8
 
@@ -159,6 +173,7 @@ typedef struct {
     svsdp_real pressure_stuck_time_s;      /* >= 0: the same for each pressure (0: off) */
     unsigned stop1_faults, stop2_faults;   /* SVSDP_FAULT_* reacting with STOP 1 / STOP 2 (disjoint,
                                               none of SVSDP_FAULTS_STOP0_ONLY); all others STOP 0 */
+    svsdp_real force_min_N, force_max_N;   /* allowed FORCE setpoints, force_min_N < 0 < force_max_N */
 } svsdp_supervisor_params_t;
 
 typedef struct {
@@ -172,6 +187,8 @@ typedef struct {
     int stop_for_fault;          /* STOPPING: 1 when a fault reaction, 0 when a request */
     int fault_holding;           /* FAULT with the drive enabled, holding (a STOP 2 reaction) */
     int pset_reached;            /* PRESSURIZING: both chambers have been at pset at once */
+    int32_t force_end;           /* svsdp_force_end_t: why force control last ended by itself; NONE again
+                                    at the next FORCE or ENABLE */
     /* monitors */
     svsdp_real drive_wait_s;     /* time enabled without the power stage reporting enabled */
     int drive_was_ready;         /* it has reported enabled since the drive was enabled */
@@ -194,6 +211,7 @@ typedef struct {
     svsdp_real following_error_m;
     int following_suspended;     /* the pressure limit holds the motion back */
     int move_finished;           /* the trajectory is at rest at its target */
+    int contact_lost;            /* FORCE: the lost-contact monitor (svsdp/force.h) fired */
     int stopped;                 /* the trajectory is at rest (STOPPING: the stop's; PRESSURIZING: the
                                     pressurizing motion's, back at its centre) */
     unsigned external_faults;    /* SVSDP_FAULT_* bits from the caller */
@@ -209,7 +227,8 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *params, svsdp_supervi
 unsigned svsdp_supervisor_check(const svsdp_supervisor_params_t *params, const svsdp_supervisor_state_t *state,
                                 const svsdp_supervisor_inputs_t *in);
 
-/* Apply a request (an svsdp_request_t value; target only for MOVE) against
+/* Apply a request (an svsdp_request_t value; target: the position for MOVE,
+ * the force setpoint in N for FORCE, else unused) against
  * the current state, the inputs' stale bits and `present` (the conditions
  * svsdp_supervisor_check reported this cycle). Returns the refusal code
  * (UNKNOWN_REQUEST for a value that is no request); on SVSDP_REFUSAL_NONE

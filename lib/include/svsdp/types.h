@@ -83,7 +83,8 @@ enum {
     SVSDP_FLAG_SATURATED = 2,     /* the output was clamped */
     SVSDP_FLAG_RATE_LIMITED = 4,  /* the output rate was limited */
     SVSDP_FLAG_INFEASIBLE = 8,    /* a request could not be met (e.g. valve flow < 0) */
-    SVSDP_FLAG_PRESSURE_LIMITED = 16 /* the motion yields to the chamber pressure limit */
+    SVSDP_FLAG_PRESSURE_LIMITED = 16, /* the motion yields to the chamber pressure limit */
+    SVSDP_FLAG_LOAD_LIMITED = 32  /* the motion yields to the load (force) limit */
 };
 
 /* Nonzero when v is finite (not NaN, not inf); type-generic C99 isfinite. */
