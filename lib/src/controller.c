@@ -79,6 +79,7 @@ int svsdp_controller_init(const svsdp_controller_params_t *p, svsdp_controller_s
     s->stop_planned = -1;
     s->force_active = 0;
     s->last_ql_m3ps = SVSDP_R(0.0);
+    s->velocity_mps = SVSDP_R(0.0);
     svsdp_force_start(&p->force, &s->force, x0, SVSDP_R(0.0), SVSDP_R(0.0));
     return SVSDP_OK;
 }
@@ -109,6 +110,7 @@ static void leave_force(const svsdp_controller_params_t *p, svsdp_controller_sta
     const svsdp_real x = ok ? in->x_m : s->hold_x_m;
     rest_at(p, s, x);
     s->hold_x_m = x;
+    s->resume_target_m = x; /* a RESUME after a HOLD from FORCE stays here */
     s->last_x_ref_m = x;
     if (ok) {
         svsdp_w2_t g;
@@ -306,16 +308,19 @@ static svsdp_real hold_valve_cmd(const svsdp_controller_params_t *p, const svsdp
     return closed ? SVSDP_R(0.0) : SVSDP_R(1.0);
 }
 
-/* The bound of the load flow that brings a blocked piston's force to the
- * load limit as a first-order lag (the pressure limit's time constant) and
- * no further: |pL| <= F_lim / Ap with dpL/dt = QL / C_L. Returns the side
- * bounded (+1, -1) or 0. */
+/* The bound of the load flow that brings the piston force to the load
+ * limit as a first-order lag (the pressure limit's time constant) and no
+ * further: |pL| <= F_lim / Ap with C_L dpL/dt = QL - Ap v, so the flow that
+ * moves the piston (v: the measured velocity) is let through and only what
+ * would build the load pressure beyond the limit is bounded. Returns the
+ * side bounded (+1, -1) or 0. */
 static int load_bound(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real cap_m3pPa,
-                      svsdp_real limit_N, svsdp_real *ql) {
+                      svsdp_real limit_N, svsdp_real v_mps, svsdp_real *ql) {
     const svsdp_real f = svsdp_finite(limit_N) && limit_N > SVSDP_R(0.0) ? limit_N : SVSDP_R(0.0);
-    const svsdp_real pl_max = f / p->decoupler.area_a_m2;
+    const svsdp_real ap = p->decoupler.area_a_m2;
+    const svsdp_real pl_max = f / ap;
     const svsdp_real k = cap_m3pPa / p->pressure_limit_time_constant_s;
-    const svsdp_real hi = k * (pl_max - g->pL_Pa), lo = k * (-pl_max - g->pL_Pa);
+    const svsdp_real hi = ap * v_mps + k * (pl_max - g->pL_Pa), lo = ap * v_mps + k * (-pl_max - g->pL_Pa);
     if (*ql > hi) {
         *ql = hi;
         return 1;
@@ -405,6 +410,13 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     /* a STOP 1 or STOP 2 reaction decelerates under control: only the
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
+    if (measured_ok && s->supervisor.have_last) {
+        /* the piston velocity (the load limit lets the flow that moves it
+         * through), smoothed by the drive's lag only: a slower estimate lags
+         * a piston the load decelerates and lets the force overshoot */
+        const svsdp_real v_raw = (in->x_m - s->supervisor.last_x_m) / (s->supervisor.last_x_age_s + in->dt_s);
+        s->velocity_mps += in->dt_s / (p->motion.drive_lag_s + in->dt_s) * (v_raw - s->velocity_mps);
+    }
     svsdp_w2_t g;
     svsdp_decoupler_w2(dec, measured_ok ? in->x_m : s->hold_x_m, measured_ok ? in->pA_Pa : SVSDP_R(0.0),
                        measured_ok ? in->pB_Pa : SVSDP_R(0.0), &g);
@@ -472,7 +484,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 cap = mout.capacitance_m3pPa;
                 block_flags = mout.flags;
                 if (in->load_limit_active) {
-                    limited = load_bound(p, &g, cap, in->load_limit_N, &ql);
+                    limited = load_bound(p, &g, cap, in->load_limit_N, s->velocity_mps, &ql);
                     load_limited = limited != 0;
                 }
             }

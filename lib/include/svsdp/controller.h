@@ -28,7 +28,9 @@
  * move stays active and goes on where it stopped once the bound lets go).
  * Load limit (PLCopen Part 6 MC_LimitLoad): with inputs load_limit_active
  * set, QL is bounded the same way so that |F| = Ap |pL| approaches
- * load_limit_N and no further (SVSDP_FLAG_LOAD_LIMITED, the same pause and
+ * load_limit_N and no further (the flow that moves the piston at its
+ * measured velocity passes: only what would build pL beyond the limit is
+ * cut) (SVSDP_FLAG_LOAD_LIMITED, the same pause and
  * anti-windup); a load_limit_N that is not finite or negative is taken as 0 N
  * (the motion yields to any load). Not applied in FORCE. A zeroed inputs
  * struct has no load limit. Controlled stops (STOPPING) decelerate along the trajectory's fastest
@@ -139,6 +141,7 @@ typedef struct {
     svsdp_force_state_t force;           /* the force loop (valid in FORCE) */
     int force_active;                    /* the force loop ran last (for the switch back) */
     svsdp_real last_ql_m3ps;             /* last cycle's load flow command (bumpless switches) */
+    svsdp_real velocity_mps;             /* piston velocity from the position, low-passed (load limit) */
 } svsdp_controller_state_t;
 
 typedef struct {
