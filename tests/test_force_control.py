@@ -292,3 +292,32 @@ def test_without_the_load_limit_the_same_move_pushes_through():
     force = piston_force(np.array(list(zip(rows[:, 1], rows[:, 2])), dtype=[("pA_Pa", float), ("pB_Pa", float)]))
     assert np.max(force) > 9.0e3
     assert not np.any((rows[:, 4].astype(int) & LOAD_LIMITED) != 0)
+
+
+@pytest.mark.parametrize("request_name, target, state_after", [
+    ("move", 0.25, "TRACKING"), ("hold", math.nan, "HOLD"), ("stop", math.nan, "READY"),
+    ("quick_stop", math.nan, "DISABLED"), ("disable", math.nan, "DISABLED")])
+def test_every_way_out_of_force_control(request_name, target, state_after):
+    """Pressing a workpiece at 5 kN, each request leaves FORCE; the enabled
+    ones take the position reference at the actual position with no step in
+    the speed command (the motion loop starts from the force loop's flow).
+    The piston is at rest, so a STOP or QUICK_STOP has nothing to decelerate
+    and ends in the same cycle (READY, DISABLED)."""
+    plant, ctrl = closed_loop({"contact.position": 0.3, "contact.stiffness": 5e7, "contact.damping": 7.3e4},
+                              x0=0.3)
+    to_ready(plant, ctrl)
+    step(plant, ctrl, "force", force=5.0e3)
+    for _ in range(800):
+        step(plant, ctrl)
+    assert cm.STATES[ctrl.outputs.state] == "FORCE"
+    wm_before = ctrl.outputs.wm_ref_radps
+    x = plant.state.out.x_m
+    row = step(plant, ctrl, request_name, target)
+    assert refusal_name(row) == "NONE" and cm.STATES[row[3]] == state_after
+    if state_after != "DISABLED":
+        assert abs(row[5] - x) < 1e-6                       # x_ref at the actual position
+        assert abs(ctrl.outputs.wm_ref_radps - wm_before) < 1.5
+    rows = [step(plant, ctrl) for _ in range(3000)]
+    assert all(r[6] == 0 for r in rows)                     # no fault on the way out
+    if request_name == "move":
+        assert rows[-1][0] == pytest.approx(0.25, abs=0.2e-3)

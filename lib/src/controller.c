@@ -410,7 +410,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     /* a STOP 1 or STOP 2 reaction decelerates under control: only the
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
-    if (measured_ok && s->supervisor.have_last) {
+    if (!in->load_limit_active) {
+        s->velocity_mps = SVSDP_R(0.0); /* only the load limit needs it: no cost without one */
+    } else if (measured_ok && s->supervisor.have_last) {
         /* the piston velocity (the load limit lets the flow that moves it
          * through), smoothed by the drive's lag only: a slower estimate lags
          * a piston the load decelerates and lets the force overshoot */

@@ -141,7 +141,8 @@ typedef struct {
     svsdp_force_state_t force;           /* the force loop (valid in FORCE) */
     int force_active;                    /* the force loop ran last (for the switch back) */
     svsdp_real last_ql_m3ps;             /* last cycle's load flow command (bumpless switches) */
-    svsdp_real velocity_mps;             /* piston velocity from the position, low-passed (load limit) */
+    svsdp_real velocity_mps;             /* piston velocity from the position, low-passed; kept only
+                                            while a load limit is active (0 otherwise) */
 } svsdp_controller_state_t;
 
 typedef struct {
