@@ -34,7 +34,8 @@ def both_paths(name: str, plant_overrides: dict | None = None):
 
 
 @pytest.mark.parametrize("name, overrides", [("fig9-tracking", None), ("fig14-load-hold", None),
-                                             ("fig14-load-hold", {"load_hold.concept": "pocv"})])
+                                             ("fig14-load-hold", {"load_hold.concept": "pocv"}),
+                                             ("press-fit", None)])
 def test_the_c_rollout_gives_the_per_cycle_result(name, overrides):
     rollout, per_cycle = both_paths(name, overrides)
     assert len(rollout["log"]) == len(per_cycle["log"]) > 1000

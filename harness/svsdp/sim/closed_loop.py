@@ -29,6 +29,7 @@ class Program:
         self._scenario = scenario.program
         self._program = plant_ffi.new("svsdp_program_t *")
         self._target = plant_ffi.new("double *")
+        self.force_N = math.nan   # the setpoint of the force request next_request returned last
         plant_lib.svsdp_program_init(self._program)
         plant_lib.svsdp_program_start(self._program, 0)
 
