@@ -65,7 +65,7 @@ force:
   crossover_ratio: {value: 0.1, unit: "1", status: design, ref: PM, note: "force loop crossover / drive natural frequency (75 rad/s): the drive's lag and the 1 ms sample delay cost 12 deg there"}
   corner_ratio: {value: 4.0, unit: "1", status: design, ref: PM, note: "crossover / PI corner"}
   contact_stiffness: {value: 5.0e7, unit: N/m, status: assumed, ref: PM, note: "the workpiece contact the loop is designed for (plant.yaml contact.stiffness in press-fit): adds Ap^2/k (17 % at mid stroke) to the oil's C_L"}
-  ramp_rise: {value: 0.03, unit: s, status: design, ref: PM, note: "the setpoint ramp's rate rises to limits.force_rate_max in this time (jerk-limited: no step in the speed command at the switch)"}
+  ramp_rise: {value: 0.03, unit: s, status: design, ref: PM, note: "the setpoint ramp's rate rises to limits.force_rate_max in this time (and brakes as fast): it starts at 0, no step in the speed command at the switch"}
   window: {value: 2.0e-3, unit: m, status: design, ref: PM, note: "lost contact: travel from where force control started (15 kN on 5e7 N/m is 0.3 mm)"}
   speed_max: {value: 0.02, unit: m/s, status: design, ref: PM, note: "lost contact: piston speed in force control"}
 

@@ -198,16 +198,15 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
     fo->ti_s = t->force_corner_ratio / fo->crossover_radps;
     fo->contact_stiffness_Npm = t->force_contact_stiffness_Npm;
     fo->ql_max_m3ps = ql_max;
-    fo->ramp.v_max_mps = t->force_rate_max_Nps;
-    fo->ramp.a_max_mps2 = t->force_rate_max_Nps / t->force_ramp_rise_s;
-    fo->ramp.j_max_mps3 = SVSDP_R(2.0) * fo->ramp.a_max_mps2 / t->force_ramp_rise_s;
-    fo->ramp.x_max_m = ap * t->pressure_limit_Pa - ar * t->pset_Pa;
-    fo->ramp.x_min_m = -(ar * t->pressure_limit_Pa - ap * t->pset_Pa);
+    fo->rate_max_Nps = t->force_rate_max_Nps;
+    fo->rate_change_Nps2 = t->force_rate_max_Nps / t->force_ramp_rise_s;
+    fo->force_max_N = ap * t->pressure_limit_Pa - ar * t->pset_Pa;
+    fo->force_min_N = -(ar * t->pressure_limit_Pa - ap * t->pset_Pa);
     fo->window_m = t->force_window_m;
     fo->speed_max_mps = t->force_speed_max_mps;
     fo->speed_filter_s = SVSDP_R(1.0) / fo->crossover_radps;
-    su->force_min_N = fo->ramp.x_min_m;
-    su->force_max_N = fo->ramp.x_max_m;
+    su->force_min_N = fo->force_min_N;
+    su->force_max_N = fo->force_max_N;
 
     if (report != NULL) {
         report->bulk_modulus_Pa = beta;
@@ -223,8 +222,8 @@ int svsdp_design(const svsdp_design_model_t *m, const svsdp_design_targets_t *t,
         report->drive_lag_s = mo->drive_lag_s;
         report->force_crossover_radps = fo->crossover_radps;
         report->force_ti_s = fo->ti_s;
-        report->force_min_N = fo->ramp.x_min_m;
-        report->force_max_N = fo->ramp.x_max_m;
+        report->force_min_N = fo->force_min_N;
+        report->force_max_N = fo->force_max_N;
     }
     /* the blocks' own checks have the last word */
     svsdp_controller_state_t probe;

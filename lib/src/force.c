@@ -13,38 +13,52 @@ int svsdp_force_check(const svsdp_force_params_t *p) {
     }
     if (!positive(p->crossover_radps) || !positive(p->ti_s) || !positive(p->contact_stiffness_Npm) ||
         !positive(p->ql_max_m3ps) || !positive(p->window_m) || !positive(p->speed_max_mps) ||
-        !positive(p->speed_filter_s) || !svsdp_finite(p->ramp.x_min_m) || !svsdp_finite(p->ramp.x_max_m) ||
-        !(p->ramp.x_min_m < SVSDP_R(0.0)) || !(p->ramp.x_max_m > SVSDP_R(0.0))) {
+        !positive(p->speed_filter_s) || !positive(p->rate_max_Nps) || !positive(p->rate_change_Nps2) ||
+        !svsdp_finite(p->force_min_N) || !svsdp_finite(p->force_max_N) || !(p->force_min_N < SVSDP_R(0.0)) ||
+        !(p->force_max_N > SVSDP_R(0.0))) {
         return SVSDP_E_PARAM;
     }
-    svsdp_trajectory_state_t probe;
-    return svsdp_trajectory_init(&p->ramp, &probe, SVSDP_R(0.0));
+    return SVSDP_OK;
 }
 
 void svsdp_force_start(const svsdp_force_params_t *p, svsdp_force_state_t *s, svsdp_real x_m, svsdp_real force_N,
                        svsdp_real ql_m3ps) {
-    const svsdp_real f0 = svsdp_fmin(svsdp_fmax(force_N, p->ramp.x_min_m), p->ramp.x_max_m);
-    (void)svsdp_trajectory_init(&p->ramp, &s->ramp, f0);
-    s->setpoint.x_m = f0;
-    s->setpoint.v_mps = s->setpoint.a_mps2 = s->setpoint.j_mps3 = SVSDP_R(0.0);
-    s->setpoint.moving = 0;
-    s->setpoint.flags = 0u;
-    s->target_N = f0;
+    const svsdp_real f0 = svsdp_fmin(svsdp_fmax(force_N, p->force_min_N), p->force_max_N);
+    s->setpoint_N = s->target_N = f0;
+    s->rate_Nps = SVSDP_R(0.0);
     s->integral_m3ps = svsdp_fmin(svsdp_fmax(ql_m3ps, -p->ql_max_m3ps), p->ql_max_m3ps);
     s->x_start_m = s->last_x_m = x_m;
     s->v_est_mps = SVSDP_R(0.0);
 }
 
 void svsdp_force_set(const svsdp_force_params_t *p, svsdp_force_state_t *s, svsdp_real target_N) {
+    (void)p;
     s->target_N = target_N;
-    if (!s->ramp.moving) {
-        (void)svsdp_trajectory_start(&p->ramp, &s->ramp, target_N);
+}
+
+/* The setpoint's next rate: towards the target at most rate_max, slow
+ * enough to stop there with rate_change (v^2 = 2 a d), changing by at most
+ * rate_change dt; on arrival it rests at the target exactly. */
+static void ramp(const svsdp_force_params_t *p, svsdp_force_state_t *s, svsdp_real dt_s) {
+    const svsdp_real e = s->target_N - s->setpoint_N;
+    if (e == SVSDP_R(0.0) && s->rate_Nps == SVSDP_R(0.0)) {
+        return; /* at rest: no sqrt */
+    }
+    const svsdp_real a = p->rate_change_Nps2;
+    const svsdp_real braking = svsdp_sqrt(SVSDP_R(2.0) * a * svsdp_fabs(e));
+    const svsdp_real wanted = (e >= SVSDP_R(0.0) ? SVSDP_R(1.0) : -SVSDP_R(1.0)) * svsdp_fmin(p->rate_max_Nps, braking);
+    const svsdp_real step = a * dt_s;
+    s->rate_Nps += svsdp_fmin(svsdp_fmax(wanted - s->rate_Nps, -step), step);
+    s->setpoint_N += s->rate_Nps * dt_s;
+    if ((s->target_N - s->setpoint_N) * e <= SVSDP_R(0.0) && svsdp_fabs(s->rate_Nps) <= SVSDP_R(2.0) * step) {
+        s->setpoint_N = s->target_N; /* arrived (or passed it by less than a cycle's braking) */
+        s->rate_Nps = SVSDP_R(0.0);
     }
 }
 
 void svsdp_force_step(const svsdp_force_params_t *p, svsdp_force_state_t *s, const svsdp_force_inputs_t *in,
                       svsdp_force_outputs_t *out) {
-    out->force_ref_N = s->setpoint.x_m;
+    out->force_ref_N = s->setpoint_N;
     out->contact_lost = 0;
     if (!svsdp_finite(in->x_m) || !svsdp_finite(in->pL_Pa) || !positive(in->area_a_m2) ||
         !positive(in->capacitance_m3pPa) || !positive(in->dt_s)) {
@@ -53,20 +67,12 @@ void svsdp_force_step(const svsdp_force_params_t *p, svsdp_force_state_t *s, con
         out->flags = SVSDP_FLAG_INPUT_INVALID;
         return;
     }
-    /* the setpoint at the measurement time; the ramp then advances (a target
-     * that came during a ramp starts when it has ended) */
-    const svsdp_trajectory_outputs_t sp = s->setpoint;
-    if (!s->ramp.moving && s->target_N != s->ramp.x_end_m) {
-        (void)svsdp_trajectory_start(&p->ramp, &s->ramp, s->target_N);
-    }
-    const svsdp_trajectory_inputs_t tin = {in->dt_s};
-    svsdp_trajectory_step(&p->ramp, &s->ramp, &tin, &s->setpoint);
-
     const svsdp_real ap = in->area_a_m2;
     const svsdp_real c_eff = in->capacitance_m3pPa + ap * ap / p->contact_stiffness_Npm;
-    const svsdp_real e_Pa = sp.x_m / ap - in->pL_Pa;
+    const svsdp_real f_ref = s->setpoint_N, rate = s->rate_Nps; /* at this measurement's time */
+    const svsdp_real e_Pa = f_ref / ap - in->pL_Pa;
     const svsdp_real kp = c_eff * p->crossover_radps; /* m^3/(s Pa) */
-    const svsdp_real ql_raw = c_eff * sp.v_mps / ap + kp * e_Pa + s->integral_m3ps;
+    const svsdp_real ql_raw = c_eff * rate / ap + kp * e_Pa + s->integral_m3ps;
     unsigned flags = 0u;
     const svsdp_real ql = svsdp_saturate(ql_raw, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &flags);
     /* conditional integration: not further into a limit, here or downstream */
@@ -87,10 +93,11 @@ void svsdp_force_step(const svsdp_force_params_t *p, svsdp_force_state_t *s, con
     }
     s->last_x_m = in->x_m;
     s->v_est_mps = v_est;
+    ramp(p, s, in->dt_s); /* the setpoint of the next cycle */
     out->ql_m3ps = ql;
-    out->force_ref_N = sp.x_m;
+    out->force_ref_N = f_ref;
     out->force_N = ap * in->pL_Pa;
-    out->error_N = sp.x_m - out->force_N;
+    out->error_N = f_ref - out->force_N;
     out->contact_lost = svsdp_fabs(in->x_m - s->x_start_m) > p->window_m || svsdp_fabs(v_est) > p->speed_max_mps;
     out->flags = flags;
 }

@@ -14,11 +14,10 @@ static svsdp_force_params_t params(void) {
     p.ti_s = SVSDP_R(4.0 / 75.0);
     p.contact_stiffness_Npm = SVSDP_R(5e7);
     p.ql_max_m3ps = SVSDP_R(8e-4);
-    p.ramp.v_max_mps = SVSDP_R(1e5);
-    p.ramp.a_max_mps2 = SVSDP_R(1e5 / 0.03);
-    p.ramp.j_max_mps3 = SVSDP_R(2.0 * 1e5 / 0.03 / 0.03);
-    p.ramp.x_min_m = SVSDP_R(-3.8e4);
-    p.ramp.x_max_m = SVSDP_R(6.2e4);
+    p.rate_max_Nps = SVSDP_R(1e5);
+    p.rate_change_Nps2 = SVSDP_R(1e5 / 0.03);
+    p.force_min_N = SVSDP_R(-3.8e4);
+    p.force_max_N = SVSDP_R(6.2e4);
     p.window_m = SVSDP_R(2e-3);
     p.speed_max_mps = SVSDP_R(0.02);
     p.speed_filter_s = SVSDP_R(1.0 / 75.0);
@@ -33,7 +32,7 @@ static void check_refuses_bad_params(void **unused) {
     p.crossover_radps = SVSDP_R(0.0);
     assert_int_equal(svsdp_force_check(&p), SVSDP_E_PARAM);
     p = params();
-    p.ramp.x_min_m = SVSDP_R(1.0); /* the range must hold 0 */
+    p.force_min_N = SVSDP_R(1.0); /* the range must hold 0 */
     assert_int_equal(svsdp_force_check(&p), SVSDP_E_PARAM);
     p = params();
     p.window_m = (svsdp_real)NAN;
@@ -59,8 +58,8 @@ static void start_is_bumpless(void **unused) {
 
 /* On the plant pL' = QL / C_eff (a blocked piston on the design's contact),
  * the ramp is followed within 1 % of the step and the target is reached
- * without overshoot; QL never steps by more than the ramp's feed-forward
- * can change in a cycle. */
+ * with under 1 % overshoot (0.56 % measured); QL changes per cycle by no
+ * more than the ramp's feed-forward can. */
 static void follows_the_ramp_on_an_integrating_plant(void **unused) {
     (void)unused;
     const svsdp_force_params_t p = params();
@@ -81,11 +80,12 @@ static void follows_the_ramp_on_an_integrating_plant(void **unused) {
         peak = fmax(peak, AP * pL);
     }
     assert_true(worst_lag < 0.01 * 15e3);
-    assert_true(peak < 15e3 * 1.001);
+    assert_true(peak < 15e3 * 1.01); /* the acceptance allows 5 % */
     assert_close(AP * pL, 15e3, 1.0);
-    /* the feed-forward's largest change per cycle: C_eff / Ap times the
-     * ramp's rate change in a cycle, a_max dt */
-    assert_true(worst_step < 1.5 * c_eff / AP * 1e5 / 0.03 * DT);
+    /* the feed-forward changes by C_eff / Ap times the rate's change: a dt
+     * per cycle, up to 2 a dt in the cycle the setpoint comes to rest at the
+     * target; the feedback adds part of that (0.9 rad/s of pump speed here) */
+    assert_true(worst_step < 4.0 * c_eff / AP * 1e5 / 0.03 * DT);
 }
 
 static void lost_contact_beyond_the_window(void **unused) {

@@ -631,7 +631,7 @@ static void force_on_nan(void **unused) {
         check_written(what, fcase, fout, &a, &b);
         check_finite(what, fcase, fout, &a);
         expect(a.ql_m3ps, s.integral_m3ps);
-        expect(a.force_ref_N, s.setpoint.x_m);
+        expect(a.force_ref_N, s.setpoint_N);
         expect(a.force_N, 0.0);
         expect(a.error_N, 0.0);
         assert_int_equal(a.contact_lost, 0);

@@ -11,10 +11,11 @@
  *
  * so the loop QL -> pL ~ 1/(C_eff s) crosses over at omega_c at every
  * position (the gain is scheduled with C_eff(x), like the level loop's with
- * C_H). The setpoint F_ref is a jerk-limited ramp (the trajectory generator
- * in force units: N, N/s, N/s^2, N/s^3) from the measured force at the
- * switch to the target; its rate is the feed-forward, so the ramp is
- * followed without a lag and the command does not jump at the switch.
+ * C_H). The setpoint F_ref ramps from the measured force at the switch to
+ * the target with its rate limited to rate_max_Nps and the rate's change to
+ * rate_change_Nps2 (it brakes in time to arrive at rest); its rate is the
+ * feed-forward, so the ramp is followed without a lag and the command does
+ * not jump at the switch (the rate starts at 0).
  * Bumpless entry: svsdp_force_start presets I with the load flow the motion
  * loop commanded last and starts the ramp at the measured force.
  *
@@ -22,12 +23,11 @@
  * 0.3 mm at 15 kN on 5e7 N/m); contact_lost is reported when it moves more
  * than window_m from where force control started or faster than
  * speed_max_mps (a first-order velocity estimate from the position).
- * Cost: O(1) per step, no sqrt; the ramp is one trajectory step.
+ * Cost: O(1) per step, one sqrt while the setpoint moves. State: 7 reals.
  */
 #ifndef SVSDP_FORCE_H
 #define SVSDP_FORCE_H
 
-#include "svsdp/trajectory.h"
 #include "svsdp/types.h"
 
 #ifdef __cplusplus
@@ -39,17 +39,18 @@ typedef struct {
     svsdp_real ti_s;                   /* PI integral time, > 0 */
     svsdp_real contact_stiffness_Npm;  /* k_c the loop is designed for, > 0 */
     svsdp_real ql_max_m3ps;            /* |QL| limit, > 0 */
-    svsdp_trajectory_params_t ramp;    /* setpoint ramp in N (x), N/s (v), N/s^2, N/s^3; x_min/x_max:
-                                          the allowed setpoints, x_min < 0 < x_max */
+    svsdp_real rate_max_Nps;           /* setpoint ramp: |dF_ref/dt| limit, > 0 */
+    svsdp_real rate_change_Nps2;       /* ... and of its change, > 0 */
+    svsdp_real force_min_N, force_max_N; /* allowed setpoints, force_min_N < 0 < force_max_N */
     svsdp_real window_m;               /* lost contact: travel from the start beyond this, > 0 ... */
     svsdp_real speed_max_mps;          /* ... or |velocity| beyond this, > 0 */
     svsdp_real speed_filter_s;         /* time constant of the velocity estimate, > 0 */
 } svsdp_force_params_t;
 
 typedef struct {
-    svsdp_trajectory_state_t ramp;     /* the setpoint's plan, N */
-    svsdp_trajectory_outputs_t setpoint; /* the setpoint at this cycle's measurement time */
-    svsdp_real target_N;               /* the target asked for (taken when the running ramp ends) */
+    svsdp_real setpoint_N;             /* F_ref at this cycle's measurement time */
+    svsdp_real rate_Nps;               /* its rate */
+    svsdp_real target_N;               /* where it ramps to */
     svsdp_real integral_m3ps;          /* I */
     svsdp_real x_start_m;              /* position where force control started */
     svsdp_real last_x_m;
@@ -84,9 +85,8 @@ int svsdp_force_check(const svsdp_force_params_t *params);
 void svsdp_force_start(const svsdp_force_params_t *params, svsdp_force_state_t *state, svsdp_real x_m,
                        svsdp_real force_N, svsdp_real ql_m3ps);
 
-/* A new target (N, within [ramp.x_min_m, ramp.x_max_m]: the caller checks);
- * the ramp to it starts at once when the setpoint rests, else when the
- * running ramp has ended. O(1) (a ramp plan). */
+/* A new target (N, within [force_min_N, force_max_N]: the caller checks);
+ * the setpoint ramps to it from where it is, at its present rate. O(1). */
 void svsdp_force_set(const svsdp_force_params_t *params, svsdp_force_state_t *state, svsdp_real target_N);
 
 /* One cycle; every output field is written on every path. A NaN/inf input
