@@ -58,6 +58,9 @@ static inline void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t 
     /* fault_reaction.*: following_error and external 1, all others 0 */
     t.stop1_faults = SVSDP_FAULT_FOLLOWING_ERROR | SVSDP_FAULT_EXTERNAL;
     t.stop2_faults = 0u;
+    /* force.*, limits.force_rate_max */
+    t.force_crossover_ratio = 0.1, t.force_corner_ratio = 4.0, t.force_contact_stiffness_Npm = 5.0e7;
+    t.force_rate_max_Nps = 1.0e5, t.force_ramp_rise_s = 0.03, t.force_window_m = 2.0e-3, t.force_speed_max_mps = 0.02;
     *mp = m;
     *tp = t;
 }

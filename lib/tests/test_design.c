@@ -10,9 +10,11 @@
  * 2.228e-6 m^3/rad, leakage 1.0e-12 and 0.69e-12 m^3/(s Pa); valve: K_v
  * 1.44e-7 m^3/(s Pa^0.5), the opening table, 133.3 rad/s, damping 1.0;
  * drive: 314.2 rad/s limit, 753.98 rad/s, damping 0.5; load_hold none,
- * valve_time_constant 0.03 s), the targets configs/controller.yaml's. */
+ * valve_time_constant 0.03 s), the targets configs/controller.yaml's
+ * (lib/tests/bench_model.h). */
 #include <string.h>
 
+#include "bench_model.h" /* the model and targets below: configs/plant.yaml, controller.yaml */
 #include "check.h"
 #include "svsdp/design.h"
 
@@ -34,56 +36,6 @@
 
 /* Relative tolerance of the design's chain (pow, sqrt, a scan) in the build's real type. */
 #define DTOL (2000.0 * CHECK_EPS)
-
-static void bench_model(svsdp_design_model_t *mp, svsdp_design_targets_t *tp) {
-    svsdp_design_model_t m;
-    svsdp_design_targets_t t;
-    memset(&m, 0, sizeof m);
-    memset(&t, 0, sizeof t);
-    m.piston_diameter_m = (svsdp_real)D_PISTON, m.rod_diameter_m = (svsdp_real)D_ROD;
-    m.stroke_m = (svsdp_real)STROKE_D;
-    m.dead_volume_a_m3 = (svsdp_real)VA0_D, m.dead_volume_b_m3 = (svsdp_real)VB0_D;
-    m.moving_mass_kg = (svsdp_real)MASS_D, m.viscous_friction_Nspm = (svsdp_real)BV_D;
-    m.coulomb_friction_N = SVSDP_R(1740.8);
-    m.bulk_modulus_oil_Pa = SVSDP_R(7.5e8), m.air_fraction = SVSDP_R(0.007), m.polytropic_index = SVSDP_R(1.4);
-    m.atmospheric_pressure_Pa = SVSDP_R(1.013e5), m.tank_pressure_Pa = SVSDP_R(1.0e5);
-    m.p1_displacement_m3prad = (svsdp_real)K1_D, m.p2_displacement_m3prad = SVSDP_R(1.751e-6);
-    m.p3_displacement_m3prad = (svsdp_real)K3_D;
-    m.p1_leakage_m3psPa = SVSDP_R(1.0e-12), m.p2_leakage_m3psPa = SVSDP_R(0.69e-12);
-    m.valve_flow_coefficient = SVSDP_R(1.44e-7);
-    const double opening[SVSDP_VALVE_TABLE_POINTS] = {0.0, 0.02, 0.07, 0.14, 0.23, 0.33, 0.45, 0.58, 0.71, 0.85, 1.0};
-    for (int i = 0; i < SVSDP_VALVE_TABLE_POINTS; ++i) {
-        m.valve_opening_at_command[i] = (svsdp_real)opening[i];
-    }
-    m.valve_natural_frequency_radps = SVSDP_R(133.3), m.valve_damping = SVSDP_R(1.0);
-    m.drive_natural_frequency_radps = SVSDP_R(753.98), m.drive_damping = SVSDP_R(0.5);
-    m.drive_speed_limit_radps = (svsdp_real)W_MAX_D;
-    m.load_hold_concept = SVSDP_HOLD_NONE, m.hold_valve_time_constant_s = SVSDP_R(0.03);
-    t.pset_Pa = SVSDP_R(30.0e5), t.motion_damping = SVSDP_R(0.7), t.motion_crossover_ratio = SVSDP_R(0.35);
-    t.motion_corner_ratio = SVSDP_R(4.0);
-    t.level_crossover_ratio = SVSDP_R(0.08), t.level_corner_ratio = SVSDP_R(5.0), t.level_filter_ratio = SVSDP_R(0.75);
-    t.level_filter_damping = SVSDP_R(0.7), t.friction_velocity_mps = SVSDP_R(0.5e-3);
-    t.direction_hysteresis_radps = SVSDP_R(1.0);
-    t.valve_dp_min_Pa = SVSDP_R(1.0e5), t.valve_capacity_margin = SVSDP_R(0.9);
-    t.v_max_mps = SVSDP_R(0.125), t.a_max_mps2 = SVSDP_R(0.5), t.j_max_mps3 = SVSDP_R(5.0);
-    t.end_margin_m = SVSDP_R(0.02);
-    t.following_error_max_m = SVSDP_R(0.01), t.pressure_max_Pa = SVSDP_R(300.0e5);
-    t.pressure_rate_max_Paps = SVSDP_R(5.0e9);
-    t.position_rate_max_mps = SVSDP_R(2.0), t.pressurize_timeout_s = SVSDP_R(10.0);
-    t.pressurize_dither_m = SVSDP_R(3.0e-3), t.pressurize_dither_max_m = SVSDP_R(20.0e-3);
-    t.pressurize_period_s = SVSDP_R(0.8), t.safe_valve_a_cmd = SVSDP_R(0.0), t.safe_valve_b_cmd = SVSDP_R(0.0);
-    t.drive_enable_timeout_s = SVSDP_R(0.2), t.speed_deviation_radps = SVSDP_R(20.0);
-    t.speed_deviation_time_s = SVSDP_R(0.05);
-    t.crosscheck_speed_min_radps = SVSDP_R(20.0), t.crosscheck_displacement_m = SVSDP_R(1.0e-3);
-    t.crosscheck_ratio_min = SVSDP_R(0.5), t.crosscheck_ratio_max = SVSDP_R(2.0);
-    t.crosscheck_pressure_min_Pa = SVSDP_R(5.0e5);
-    t.pressure_limit_Pa = SVSDP_R(220.0e5), t.pressure_limit_time_constant_s = SVSDP_R(0.02);
-    t.quick_stop_a_mps2 = SVSDP_R(2.0), t.quick_stop_j_mps3 = SVSDP_R(50.0);
-    t.stop1_faults = SVSDP_FAULT_FOLLOWING_ERROR | SVSDP_FAULT_EXTERNAL;
-    t.stop2_faults = 0u;
-    *mp = m;
-    *tp = t;
-}
 
 /* docs/plant-model.md, "Component laws": the entrained-air bulk modulus
  * beta(p) = 1/(1/beta_F + 1/(((1-eps)/eps (pabs/p_atm)^(1/kappa) + 1) kappa pabs)). */

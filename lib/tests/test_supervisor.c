@@ -35,6 +35,7 @@ static svsdp_supervisor_params_t params(void) {
     p.position_stuck_time_s = SVSDP_R(0.0), p.pressure_stuck_time_s = SVSDP_R(0.0);
     p.stop1_faults = SVSDP_FAULT_FOLLOWING_ERROR | SVSDP_FAULT_PRESSURE_RANGE;
     p.stop2_faults = SVSDP_FAULT_EXTERNAL;
+    p.force_min_N = SVSDP_R(-30.0e3), p.force_max_N = SVSDP_R(50.0e3); /* FORCE setpoints (round values) */
     return p;
 }
 
@@ -485,6 +486,10 @@ static void stop_requests_are_never_refused(void **unused) {
                 r.in.external_faults = SVSDP_FAULT_SENSOR_STUCK; /* not configurable: STOP 0 */
                 run(&r, 1);
                 r.in.external_faults = 0u;
+                break;
+            case SVSDP_STATE_FORCE:
+                to_ready(&r);
+                assert_int_equal(cycle(&r, SVSDP_REQUEST_FORCE, SVSDP_R(10.0e3)), SVSDP_REFUSAL_NONE);
                 break;
             default: /* STOPPING */
                 to_tracking(&r);

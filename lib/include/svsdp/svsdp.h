@@ -16,6 +16,7 @@
 #include "svsdp/decoupler.h"
 #include "svsdp/design.h"
 #include "svsdp/filter.h"
+#include "svsdp/force.h"
 #include "svsdp/level.h"
 #include "svsdp/limit.h"
 #include "svsdp/motion.h"
