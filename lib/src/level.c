@@ -5,6 +5,7 @@
 
 #include "svsdp/limit.h"
 #include "minmax.h"
+#include "pi_core.h"
 
 int svsdp_level_init(const svsdp_level_params_t *p, svsdp_level_state_t *state) {
     if (p == NULL || state == NULL) {
@@ -70,7 +71,7 @@ void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state,
     pin.track = 0;
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;
-    svsdp_pi_step(&p->pi, &state->pi, &pin, &pout);
+    svsdp_pi_core(&p->pi, &state->pi, &pin, &pout);
     out->qh_m3ps = pout.out;
     out->flags |= pout.flags | (fout.flags & SVSDP_FLAG_INPUT_INVALID);
 }

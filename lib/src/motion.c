@@ -5,6 +5,7 @@
 
 #include "svsdp/limit.h"
 #include "minmax.h"
+#include "pi_core.h"
 
 static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
 static int non_negative(svsdp_real v) { return svsdp_finite(v) && v >= SVSDP_R(0.0); }
@@ -83,7 +84,7 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;
     svsdp_pi_state_t pi = state->pi; /* committed below, with the rest of the state */
-    svsdp_pi_step(&p->position_pi, &pi, &pin, &pout);
+    svsdp_pi_core(&p->position_pi, &pi, &pin, &pout);
 
     /* static load: the load pressure beyond the friction-and-inertia
      * feed-forward, low-passed with load_time_constant_s while the
