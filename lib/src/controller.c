@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "block_cores.h"
 #include "minmax.h"
 
 
@@ -397,7 +398,15 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             min.dt_s = in->dt_s;
             min.pi_hold = s->pressure_limited;
             svsdp_motion_outputs_t mout;
-            svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
+            /* the blocks' input checks once (lib/src/block_cores.h): W2 for all
+             * three, x_m and dt_s by measured_ok; a failed check takes the
+             * checked step, for the same outputs */
+            const int g_finite = svsdp_w2_finite(&g);
+            if (g_finite && svsdp_finite4(min.x_ref_m, min.v_ref_mps, min.a_ref_mps2, min.j_ref_mps3)) {
+                svsdp_motion_core(&p->motion, dec, &s->motion, &g, &min, &mout);
+            } else {
+                svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
+            }
             out->kad_m3psPa = mout.kad_m3psPa;
             svsdp_real ql_lo, ql_hi;
             pressure_bounds(p, &g, mout.capacitance_m3pPa, in->pA_Pa, in->pB_Pa, &ql_lo, &ql_hi);
@@ -415,7 +424,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
              * (svsdp_controller_qh_bounds, with W1 evaluated once: the SCM,
              * the speed and qh_max now, the valve flows for the QH below) */
             svsdp_w1_t w1;
-            svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            if (g_finite && svsdp_finite(ql)) {
+                svsdp_w1_core(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            } else {
+                svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            }
             const svsdp_real qh_max = isnan(w1.qh_max_m3ps) ? SVSDP_R(0.0) : w1.qh_max_m3ps; /* svsdp_w1_qh_max */
             const svsdp_real qh_min = qh_min_at(p, &g, qh_max, in->pA_Pa, in->pB_Pa);
             /* pressurizing strokes swing pL by twice the force they need
@@ -433,7 +446,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             }
             svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s, spread};
             svsdp_level_outputs_t lout;
-            svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
+            if (g_finite && svsdp_finite4(qh_min, qh_max, spread, SVSDP_R(0.0)) && spread >= SVSDP_R(0.0)) {
+                svsdp_level_core(&p->level, &s->level, &g, &lin, &lout);
+            } else {
+                svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
+            }
 
             /* W1, the speed limit and the valve inversion */
             svsdp_w1_with_qh(&g, lout.qh_m3ps, &w1);

@@ -3,6 +3,7 @@
 
 #include <stddef.h>
 
+#include "block_cores.h"
 #include "minmax.h"
 
 static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
@@ -110,6 +111,11 @@ void svsdp_decoupler_w1(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *sc
         out->direction = scm->direction;
         return;
     }
+    svsdp_w1_core(p, scm, g, ql_m3ps, qh_m3ps, out);
+}
+
+void svsdp_w1_core(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
+                   svsdp_real ql_m3ps, svsdp_real qh_m3ps, svsdp_w1_t *out) {
     const int direction = choose_direction(p, scm, g, ql_m3ps);
     svsdp_real lambda, delta;
     coefficients(p, g, direction, &lambda, &delta);
