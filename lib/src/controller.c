@@ -6,6 +6,7 @@
 #include "svsdp/limit.h"
 #include "block_cores.h"
 #include "minmax.h"
+#include "valve_core.h"
 
 
 /* The trajectory and its reference at rest at x. */
@@ -232,8 +233,8 @@ static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t
 static svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
                             svsdp_real pA_Pa, svsdp_real pB_Pa) {
     const svsdp_real ah = g->alpha + g->h;
-    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pA_Pa);
-    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pB_Pa);
+    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow_inline(&p->valve, SVSDP_R(1.0), pA_Pa);
+    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow_inline(&p->valve, SVSDP_R(1.0), pB_Pa);
     /* QAV = alpha/(alpha+H)^2 (qh_max - QH) <= cap_a and QBV = H QAV <= cap_b */
     return qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
 }
@@ -455,8 +456,8 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             /* W1, the speed limit and the valve inversion */
             svsdp_w1_with_qh(&g, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
-            out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
-            out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
+            out->valve_a_cmd = svsdp_valve_command_inline(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
+            out->valve_b_cmd = svsdp_valve_command_inline(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
             out->wm_ref_radps = svsdp_saturate(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
                                                SVSDP_R(0.0), &vflags);
             out->ql_m3ps = ql;
