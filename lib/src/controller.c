@@ -5,6 +5,7 @@
 
 #include "svsdp/limit.h"
 #include "block_cores.h"
+#include "limit_core.h"
 #include "minmax.h"
 #include "valve_core.h"
 
@@ -458,8 +459,8 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             unsigned vflags = 0u;
             out->valve_a_cmd = svsdp_valve_command_inline(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
             out->valve_b_cmd = svsdp_valve_command_inline(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
-            out->wm_ref_radps = svsdp_saturate(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
-                                               SVSDP_R(0.0), &vflags);
+            out->wm_ref_radps = svsdp_saturate_inline(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
+                                                      SVSDP_R(0.0), &vflags);
             out->ql_m3ps = ql;
             out->qh_m3ps = lout.qh_m3ps;
             out->qh_max_m3ps = qh_max;

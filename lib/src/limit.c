@@ -3,29 +3,11 @@
 
 #include <stddef.h>
 
+#include "limit_core.h"
+
 svsdp_real svsdp_saturate(svsdp_real u, svsdp_real lo, svsdp_real hi, svsdp_real fallback,
                           unsigned *flags) {
-    unsigned f = 0u;
-    svsdp_real y = u;
-    if (!svsdp_finite(u) || !svsdp_finite(lo) || !svsdp_finite(hi)) {
-        y = fallback;
-        f |= SVSDP_FLAG_INPUT_INVALID;
-    } else {
-        if (lo > hi) {
-            lo = hi = SVSDP_R(0.5) * (lo + hi);
-        }
-        if (u < lo) {
-            y = lo;
-            f |= SVSDP_FLAG_SATURATED;
-        } else if (u > hi) {
-            y = hi;
-            f |= SVSDP_FLAG_SATURATED;
-        }
-    }
-    if (flags != NULL) {
-        *flags |= f;
-    }
-    return y;
+    return svsdp_saturate_inline(u, lo, hi, fallback, flags);
 }
 
 int svsdp_rate_limiter_init(const svsdp_rate_limiter_params_t *params,

@@ -5,6 +5,7 @@
 
 #include "svsdp/limit.h"
 #include "block_cores.h"
+#include "limit_core.h"
 #include "minmax.h"
 #include "pi_core.h"
 
@@ -141,7 +142,7 @@ void svsdp_motion_core(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     state->load_known = 1;
 
     out->flags = pout.flags & SVSDP_FLAG_SATURATED;
-    out->ql_m3ps = svsdp_saturate(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
+    out->ql_m3ps = svsdp_saturate_inline(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
     out->error_m = pin.error;
     out->kad_m3psPa = kad;
     out->capacitance_m3pPa = cap;
