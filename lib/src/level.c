@@ -5,6 +5,7 @@
 
 #include "svsdp/limit.h"
 #include "block_cores.h"
+#include "filter_core.h"
 #include "minmax.h"
 #include "pi_core.h"
 
@@ -65,7 +66,7 @@ void svsdp_level_core(const svsdp_level_params_t *p, svsdp_level_state_t *state,
 
     svsdp_lowpass2_inputs_t fin = {out->error_Pa, in->dt_s};
     svsdp_lowpass2_outputs_t fout;
-    svsdp_lowpass2_step(&p->filter, &state->filter, &fin, &fout);
+    svsdp_lowpass2_core(&p->filter, &state->filter, &fin, &fout);
 
     /* gain scheduled with C_H(x): the same crossover at every position */
     const svsdp_real c_h = g->volume_a_m3 * (g->alpha + g->h) / p->bulk_modulus_Pa;
