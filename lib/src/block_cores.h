@@ -27,8 +27,5 @@ void svsdp_motion_core(const svsdp_motion_params_t *p, const svsdp_decoupler_par
 void svsdp_level_core(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
                       const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out);
 
-/* svsdp_decoupler_w1 for g, ql_m3ps and qh_m3ps finite. */
-void svsdp_w1_core(const svsdp_decoupler_params_t *p, svsdp_scm_state_t *scm, const svsdp_w2_t *g,
-                   svsdp_real ql_m3ps, svsdp_real qh_m3ps, svsdp_w1_t *out);
-
+/* svsdp_w1_core (svsdp_decoupler_w1 for g, ql and qh finite): lib/src/decoupler_core.h */
 #endif /* SVSDP_SRC_BLOCK_CORES_H */

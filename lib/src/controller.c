@@ -5,6 +5,7 @@
 
 #include "svsdp/limit.h"
 #include "block_cores.h"
+#include "decoupler_core.h"
 #include "limit_core.h"
 #include "minmax.h"
 #include "valve_core.h"
@@ -322,7 +323,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.compression_velocity_mps = SVSDP_R(0.0);
     /* W2 at the measurement: for the compression here and the control below */
     svsdp_w2_t g;
-    svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
+    svsdp_w2_inline(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
     if (s->supervisor.have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
         sup.compression_velocity_mps = g.volume_a_m3 / p->motion.bulk_modulus_Pa *
                                        (in->pA_Pa - s->supervisor.last_pA_Pa) / in->dt_s / dec->area_a_m2;
@@ -353,7 +354,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
     if (!measured_ok) {
-        svsdp_decoupler_w2(dec, s->hold_x_m, SVSDP_R(0.0), SVSDP_R(0.0), &g);
+        svsdp_w2_inline(dec, s->hold_x_m, SVSDP_R(0.0), SVSDP_R(0.0), &g);
     }
     out->pL_Pa = g.pL_Pa;
     out->pH_Pa = g.pH_Pa;
@@ -403,7 +404,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             /* the blocks' input checks once (lib/src/block_cores.h): W2 for all
              * three, x_m and dt_s by measured_ok; a failed check takes the
              * checked step, for the same outputs */
-            const int g_finite = svsdp_w2_finite(&g);
+            const int g_finite = svsdp_w2_finite_inline(&g);
             if (g_finite && svsdp_finite4(min.x_ref_m, min.v_ref_mps, min.a_ref_mps2, min.j_ref_mps3)) {
                 svsdp_motion_core(&p->motion, dec, &s->motion, &g, &min, &mout);
             } else {
@@ -455,7 +456,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             }
 
             /* W1, the speed limit and the valve inversion */
-            svsdp_w1_with_qh(&g, lout.qh_m3ps, &w1);
+            svsdp_w1_with_qh_inline(&g, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
             out->valve_a_cmd = svsdp_valve_command_inline(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
             out->valve_b_cmd = svsdp_valve_command_inline(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
