@@ -19,13 +19,13 @@ typedef char svsdp_stop0_only_is_the_named_set
     ((unsigned)(SVSDP_FAULT_FOLLOWING_ERROR | SVSDP_FAULT_PRESSURIZE_TIMEOUT | SVSDP_FAULT_DRIVE_NOT_READY | \
                 SVSDP_FAULT_POSITION_FROZEN | SVSDP_FAULT_SPEED_DEVIATION))
 
+/* v - v is 0 for a finite v and NaN for inf or NaN: one test for all */
 static int finite_all(const svsdp_real *v, int n) {
+    svsdp_real z = SVSDP_R(0.0);
     for (int i = 0; i < n; ++i) {
-        if (!svsdp_finite(v[i])) {
-            return 0;
-        }
+        z += v[i] - v[i];
     }
-    return 1;
+    return z == SVSDP_R(0.0);
 }
 
 static void reset_monitors(svsdp_supervisor_state_t *s) {
