@@ -130,11 +130,14 @@ lib: $(LIB_ARCHIVES)
 # -fno-semantic-interposition lets gcc inline a public function into its
 # callers in the same file (svsdp_w2_finite, svsdp_supervisor_drive_enabled).
 # -O3: 7 % fewer instructions per controller step than -O2, the same results
-# (no reassociation without -ffast-math).
+# (no reassociation without -ffast-math). -fno-math-errno: sqrt is one
+# instruction without the errno branch, and gcc may share it between two
+# calls with the same argument; the library never reads errno, the results
+# are the same (1537 -> 1521 instructions per controller step).
 define LIB_RULES
 $(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR) $(LIB_SRC_HDR)
 	@mkdir -p $$(dir $$@)
-	$(CC) $(LIB_WARN) -O3 -fPIC -fno-semantic-interposition $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
+	$(CC) $(LIB_WARN) -O3 -fPIC -fno-semantic-interposition -fno-math-errno $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
 $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 	@mkdir -p $$(dir $$@)
