@@ -8,6 +8,7 @@
 #include "decoupler_core.h"
 #include "limit_core.h"
 #include "minmax.h"
+#include "supervisor_core.h"
 #include "valve_core.h"
 
 
@@ -361,7 +362,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     out->h = g.h;
     int limited = 0;
 
-    if (svsdp_supervisor_drive_enabled(&s->supervisor) && measured_ok && stop0_present == 0u) {
+    if (svsdp_drive_enabled_inline(&s->supervisor) && measured_ok && stop0_present == 0u) {
         /* the reference at the measurement time; the trajectory then
          * advances to the next cycle's time */
         if (s->supervisor.state == SVSDP_STATE_PRESSURIZING && !s->trajectory.moving) {
@@ -476,7 +477,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             }
         }
     } else {
-        if (svsdp_supervisor_drive_enabled(&s->supervisor) && stop0_present == 0u) {
+        if (svsdp_drive_enabled_inline(&s->supervisor) && stop0_present == 0u) {
             present |= SVSDP_FAULT_CONTROL_INVALID; /* enabled but no valid dt: cannot control */
         }
         safe_outputs(p, out);
@@ -504,7 +505,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         s->hold_phase = SVSDP_HOLD_PHASE_OFF; /* a fault, stop or disable ends any hold */
     }
     out->hold_phase = s->hold_phase;
-    out->drive_enable = svsdp_supervisor_drive_enabled(&s->supervisor);
+    out->drive_enable = svsdp_drive_enabled_inline(&s->supervisor);
     if (!out->drive_enable) {
         safe_outputs(p, out);
         if (!svsdp_finite(out->x_ref_m)) {

@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "minmax.h"
+#include "supervisor_core.h"
 
 /* C99 static assertion: the number in the header is the set it names */
 typedef char svsdp_stop0_only_is_the_named_set
@@ -85,14 +86,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
     return SVSDP_OK;
 }
 
-static int enabled(int32_t st) {
-    return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
-           st == SVSDP_STATE_HOLD || st == SVSDP_STATE_STOPPING;
-}
-
-int svsdp_supervisor_drive_enabled(const svsdp_supervisor_state_t *s) {
-    return enabled(s->state) || (s->state == SVSDP_STATE_FAULT && s->fault_holding);
-}
+int svsdp_supervisor_drive_enabled(const svsdp_supervisor_state_t *s) { return svsdp_drive_enabled_inline(s); }
 
 svsdp_stop_category_t svsdp_supervisor_reaction(const svsdp_supervisor_params_t *p, unsigned faults) {
     if ((faults & ~(p->stop1_faults | p->stop2_faults)) != 0u) {
@@ -297,7 +291,7 @@ static svsdp_refusal_t stop_request(svsdp_supervisor_state_t *s, int32_t request
     case SVSDP_REQUEST_QUICK_STOP:
         if (st == SVSDP_STATE_FAULT) {
             s->fault_holding = 0;
-        } else if (enabled(st)) {
+        } else if (svsdp_state_enabled(st)) {
             begin_stop(s, SVSDP_STOP_1, 0);
         }
         break;
