@@ -152,6 +152,9 @@ static int read_move_limits(const svsdp_controller_params_t *p, const svsdp_cont
 /* Requests that touch the trajectory, applied after the supervisor accepted. */
 static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
                                       const svsdp_controller_inputs_t *in, unsigned present) {
+    if (in->request == SVSDP_REQUEST_NONE) {
+        return SVSDP_REFUSAL_NONE; /* as the supervisor's answer, without the call */
+    }
     if (in->request == SVSDP_REQUEST_RESUME && s->supervisor.state == SVSDP_STATE_HOLD && s->trajectory.moving) {
         return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* the stop of the HOLD is still running */
     }
