@@ -9,6 +9,7 @@
 #include "limit_core.h"
 #include "minmax.h"
 #include "supervisor_core.h"
+#include "trajectory_core.h"
 #include "valve_core.h"
 
 
@@ -373,7 +374,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         }
         const svsdp_trajectory_outputs_t tout = s->reference;
         const svsdp_trajectory_inputs_t tin = {in->dt_s};
-        svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
+        svsdp_trajectory_step_inline(&p->trajectory, &s->trajectory, &tin, &s->reference);
         advance_hold(p, s, !tout.moving && !s->trajectory.moving, in->dt_s);
         /* after advance_hold: the end of OPENING starts the resumed move */
         sup.move_finished = !tout.moving && !s->trajectory.moving && s->hold_phase == SVSDP_HOLD_PHASE_OFF;

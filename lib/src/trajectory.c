@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "minmax.h"
+#include "trajectory_core.h"
 
 #define NSEG SVSDP_TRAJECTORY_SEGMENTS
 
@@ -31,13 +32,6 @@ static void rest_at(svsdp_trajectory_state_t *s, svsdp_real x_m) {
     s->moving = 0;
 }
 
-/* State after tau of constant jerk j from (x, v, a), in closed form. */
-static void advance(svsdp_real tau, svsdp_real j, svsdp_real *x, svsdp_real *v, svsdp_real *a) {
-    *x += tau * (*v + tau * (SVSDP_R(0.5) * *a + tau * j / SVSDP_R(6.0)));
-    *v += tau * (*a + SVSDP_R(0.5) * tau * j);
-    *a += tau * j;
-}
-
 /* Build a plan into `plan` from (x0, v0, a0) with the given segment durations
  * and jerks; the start state is the caller's. Returns 0 when something
  * overflowed (the caller then keeps its old plan). */
@@ -51,7 +45,7 @@ static int build(svsdp_trajectory_state_t *plan, svsdp_real x0_m, svsdp_real v0,
         plan->seg_v_mps[k] = v;
         plan->seg_a_mps2[k] = a;
         plan->seg_j_mps3[k] = jerk[k];
-        advance(dur[k], jerk[k], &x, &v, &a);
+        svsdp_trajectory_advance(dur[k], jerk[k], &x, &v, &a);
         t += dur[k];
     }
     plan->duration_s = t;
@@ -59,33 +53,6 @@ static int build(svsdp_trajectory_state_t *plan, svsdp_real x0_m, svsdp_real v0,
     plan->moving = t > SVSDP_R(0.0);
     return svsdp_finite(t) && svsdp_finite(x) && svsdp_finite(v) && svsdp_finite(a) &&
            svsdp_finite(plan->x_end_m);
-}
-
-/* The plan at time t (0 <= t < duration): position absolute. */
-static void evaluate(const svsdp_trajectory_state_t *s, svsdp_real t, svsdp_trajectory_outputs_t *o) {
-    int k = NSEG - 1;
-    while (k > 0 && t < s->seg_t0_s[k]) {
-        --k;
-    }
-    svsdp_real x = s->seg_x_m[k], v = s->seg_v_mps[k], a = s->seg_a_mps2[k];
-    advance(t - s->seg_t0_s[k], s->seg_j_mps3[k], &x, &v, &a);
-    o->x_m = s->x_start_m + x;
-    o->v_mps = v;
-    o->a_mps2 = a;
-    o->j_mps3 = s->seg_j_mps3[k];
-}
-
-/* The output of the present time: the plan, or the rest position after it. */
-static void output(const svsdp_trajectory_state_t *s, svsdp_trajectory_outputs_t *o) {
-    if (s->moving) {
-        evaluate(s, s->t_s, o);
-    } else {
-        o->x_m = s->x_end_m;
-        o->v_mps = SVSDP_R(0.0);
-        o->a_mps2 = SVSDP_R(0.0);
-        o->j_mps3 = SVSDP_R(0.0);
-    }
-    o->moving = s->moving;
 }
 
 int svsdp_trajectory_init(const svsdp_trajectory_params_t *params,
@@ -165,7 +132,7 @@ int svsdp_trajectory_stop(const svsdp_trajectory_params_t *params,
     }
     const svsdp_real am = params->a_max_mps2, jm = params->j_max_mps3;
     svsdp_trajectory_outputs_t now;
-    evaluate(state, state->t_s, &now);
+    svsdp_trajectory_evaluate(state, state->t_s, &now);
     /* Brake in the direction of the velocity left after ramping a to 0 at
      * once; in that frame (v, a) the stop is: jerk -j to -ap, hold, +j to 0. */
     const svsdp_real v_ramp = now.v_mps + now.a_mps2 * svsdp_fabs(now.a_mps2) / (SVSDP_R(2.0) * jm);
@@ -194,21 +161,7 @@ void svsdp_trajectory_step(const svsdp_trajectory_params_t *params,
                            svsdp_trajectory_state_t *state,
                            const svsdp_trajectory_inputs_t *in,
                            svsdp_trajectory_outputs_t *out) {
-    (void)params;
-    out->flags = 0u;
-    if (!svsdp_finite(in->dt_s) || !(in->dt_s > SVSDP_R(0.0))) {
-        out->flags |= SVSDP_FLAG_INPUT_INVALID;
-    } else if (state->moving) {
-        /* Kahan sum: the time error stays ~1 ulp(t) over any number of steps */
-        const svsdp_real y = in->dt_s - state->t_comp_s;
-        const svsdp_real t = state->t_s + y;
-        state->t_comp_s = (t - state->t_s) - y;
-        state->t_s = t;
-        if (!(t < state->duration_s)) {
-            state->moving = 0; /* at rest exactly at x_end_m from now on */
-        }
-    }
-    output(state, out);
+    svsdp_trajectory_step_inline(params, state, in, out);
 }
 
 svsdp_real svsdp_trajectory_duration_s(const svsdp_trajectory_state_t *state) {
