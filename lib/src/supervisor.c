@@ -98,9 +98,10 @@ svsdp_stop_category_t svsdp_supervisor_reaction(const svsdp_supervisor_params_t 
 /* The monitors with memory (drive power stage, speed model, position
  * cross-check, stuck sensors): advance them by this cycle's sample in s and
  * return the conditions they show. Used on a copy by check and on the state
- * by step, so that both see the same. */
-static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
-                                 const svsdp_supervisor_inputs_t *in) {
+ * by step, so that both see the same. (inline: no call in the check, whose
+ * caller's live registers a call would spill) */
+static inline unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                        const svsdp_supervisor_inputs_t *in) {
     unsigned f = 0u;
     const svsdp_real dt = (svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) ? in->dt_s : SVSDP_R(0.0);
     const int drive_fresh = (in->stale & SVSDP_STALE_DRIVE) == 0u && svsdp_finite(in->wm_radps);
