@@ -237,8 +237,8 @@ static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t
 
 /* The lower bound of QH that keeps both valve flows within the capacity
  * margin, for the feasibility bound qh_max. */
-static svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
-                            svsdp_real pA_Pa, svsdp_real pB_Pa) {
+static inline svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
+                                   svsdp_real pA_Pa, svsdp_real pB_Pa) {
     const svsdp_real ah = g->alpha + g->h;
     const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow_inline(&p->valve, SVSDP_R(1.0), pA_Pa);
     const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow_inline(&p->valve, SVSDP_R(1.0), pB_Pa);
