@@ -236,12 +236,13 @@ static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t
 }
 
 /* The lower bound of QH that keeps both valve flows within the capacity
- * margin, for the feasibility bound qh_max. */
+ * margin, for the feasibility bound qh_max; root_a and root_b are
+ * svsdp_valve_root_drop of pA and pB. */
 static inline svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
-                                   svsdp_real pA_Pa, svsdp_real pB_Pa) {
+                                   svsdp_real root_a, svsdp_real root_b) {
     const svsdp_real ah = g->alpha + g->h;
-    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow_inline(&p->valve, SVSDP_R(1.0), pA_Pa);
-    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow_inline(&p->valve, SVSDP_R(1.0), pB_Pa);
+    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow_at(&p->valve, SVSDP_R(1.0), root_a);
+    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow_at(&p->valve, SVSDP_R(1.0), root_b);
     /* QAV = alpha/(alpha+H)^2 (qh_max - QH) <= cap_a and QBV = H QAV <= cap_b */
     return qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
 }
@@ -250,7 +251,8 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_st
                                 svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
                                 svsdp_real *qh_max_m3ps) {
     const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
-    *qh_min_m3ps = qh_min_at(p, g, qh_max, pA_Pa, pB_Pa);
+    *qh_min_m3ps = qh_min_at(p, g, qh_max, svsdp_valve_root_drop(&p->valve, pA_Pa),
+                             svsdp_valve_root_drop(&p->valve, pB_Pa));
     *qh_max_m3ps = qh_max;
 }
 
@@ -438,7 +440,10 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
             }
             const svsdp_real qh_max = isnan(w1.qh_max_m3ps) ? SVSDP_R(0.0) : w1.qh_max_m3ps; /* svsdp_w1_qh_max */
-            const svsdp_real qh_min = qh_min_at(p, &g, qh_max, in->pA_Pa, in->pB_Pa);
+            /* the valves' pressure drops, for their capacity here and their commands below */
+            const svsdp_real root_a = svsdp_valve_root_drop(&p->valve, in->pA_Pa);
+            const svsdp_real root_b = svsdp_valve_root_drop(&p->valve, in->pB_Pa);
+            const svsdp_real qh_min = qh_min_at(p, &g, qh_max, root_a, root_b);
             /* pressurizing strokes swing pL by twice the force they need
              * (friction at their speed, the mass at the acceleration limit):
              * the level keeps both chambers up on either stroke, not on this
@@ -463,8 +468,8 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             /* W1, the speed limit and the valve inversion */
             svsdp_w1_with_qh_inline(&g, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
-            out->valve_a_cmd = svsdp_valve_command_inline(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
-            out->valve_b_cmd = svsdp_valve_command_inline(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
+            out->valve_a_cmd = svsdp_valve_command_at(&p->valve, w1.q_av_m3ps, in->pA_Pa, root_a, &vflags);
+            out->valve_b_cmd = svsdp_valve_command_at(&p->valve, w1.q_bv_m3ps, in->pB_Pa, root_b, &vflags);
             out->wm_ref_radps = svsdp_saturate_inline(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
                                                       SVSDP_R(0.0), &vflags);
             out->ql_m3ps = ql;

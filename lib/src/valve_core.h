@@ -17,8 +17,10 @@ static inline svsdp_real svsdp_valve_root_drop(const svsdp_valve_params_t *p, sv
     return svsdp_sqrt(svsdp_fmax(p_Pa - p->tank_pressure_Pa, p->dp_min_Pa));
 }
 
-static inline svsdp_real svsdp_valve_command_inline(const svsdp_valve_params_t *p, svsdp_real q_m3ps, svsdp_real p_Pa,
-                                                    unsigned *flags) {
+/* svsdp_valve_command with root = svsdp_valve_root_drop(p, p_Pa), which a
+ * caller with two uses of one pressure computes once. */
+static inline svsdp_real svsdp_valve_command_at(const svsdp_valve_params_t *p, svsdp_real q_m3ps, svsdp_real p_Pa,
+                                                svsdp_real root, unsigned *flags) {
     unsigned f = 0u;
     svsdp_real u = SVSDP_R(0.0);
     if (!svsdp_finite(q_m3ps) || !svsdp_finite(p_Pa)) {
@@ -26,7 +28,7 @@ static inline svsdp_real svsdp_valve_command_inline(const svsdp_valve_params_t *
     } else if (q_m3ps < SVSDP_R(0.0)) {
         f |= SVSDP_FLAG_INFEASIBLE;
     } else {
-        const svsdp_real a = q_m3ps / (p->flow_coefficient * svsdp_valve_root_drop(p, p_Pa));
+        const svsdp_real a = q_m3ps / (p->flow_coefficient * root);
         if (a >= SVSDP_R(1.0)) {
             u = SVSDP_R(1.0);
             if (a > SVSDP_R(1.0)) {
@@ -47,7 +49,13 @@ static inline svsdp_real svsdp_valve_command_inline(const svsdp_valve_params_t *
     return u;
 }
 
-static inline svsdp_real svsdp_valve_flow_inline(const svsdp_valve_params_t *p, svsdp_real u, svsdp_real p_Pa) {
+static inline svsdp_real svsdp_valve_command_inline(const svsdp_valve_params_t *p, svsdp_real q_m3ps, svsdp_real p_Pa,
+                                                    unsigned *flags) {
+    return svsdp_valve_command_at(p, q_m3ps, p_Pa, svsdp_valve_root_drop(p, p_Pa), flags);
+}
+
+/* svsdp_valve_flow with root = svsdp_valve_root_drop(p, p_Pa). */
+static inline svsdp_real svsdp_valve_flow_at(const svsdp_valve_params_t *p, svsdp_real u, svsdp_real root) {
     const svsdp_real c = svsdp_fmin(svsdp_fmax(u, SVSDP_R(0.0)), SVSDP_R(1.0)) * (svsdp_real)SVSDP_VALVE_LAST;
     int i = (int)c;
     if (i >= SVSDP_VALVE_LAST) {
@@ -55,7 +63,11 @@ static inline svsdp_real svsdp_valve_flow_inline(const svsdp_valve_params_t *p, 
     }
     const svsdp_real f = c - (svsdp_real)i;
     const svsdp_real a = p->opening_at_command[i] + f * (p->opening_at_command[i + 1] - p->opening_at_command[i]);
-    return p->flow_coefficient * a * svsdp_valve_root_drop(p, p_Pa);
+    return p->flow_coefficient * a * root;
+}
+
+static inline svsdp_real svsdp_valve_flow_inline(const svsdp_valve_params_t *p, svsdp_real u, svsdp_real p_Pa) {
+    return svsdp_valve_flow_at(p, u, svsdp_valve_root_drop(p, p_Pa));
 }
 
 #endif /* SVSDP_SRC_VALVE_CORE_H */
