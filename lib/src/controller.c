@@ -331,7 +331,8 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     /* W2 at the measurement: for the compression here and the control below */
     svsdp_w2_t g;
     svsdp_w2_inline(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
-    if (s->supervisor.have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
+    const int dt_ok = svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0);
+    if (s->supervisor.have_last && dt_ok) {
         sup.compression_velocity_mps = g.volume_a_m3 / p->motion.bulk_modulus_Pa *
                                        (in->pA_Pa - s->supervisor.last_pA_Pa) / in->dt_s / dec->area_a_m2;
     }
@@ -355,8 +356,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     const int as_checked = in->request == SVSDP_REQUEST_NONE || out->refusal != (int32_t)SVSDP_REFUSAL_NONE;
     plan_stop(p, s);
 
-    const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
-                            in->dt_s > SVSDP_R(0.0);
+    const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && dt_ok;
     /* a STOP 1 or STOP 2 reaction decelerates under control: only the
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
