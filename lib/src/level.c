@@ -49,11 +49,11 @@ void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state,
         level_invalid(state, in, out);
         return;
     }
-    svsdp_level_core(p, state, g, in, out);
+    svsdp_internal_level_core(p, state, g, in, out);
 }
 
-void svsdp_level_core(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
-                      const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out) {
+void svsdp_internal_level_core(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
+                               const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out) {
     const svsdp_real pH_ref = svsdp_level_reference(p, g, in->pL_spread_Pa);
     const svsdp_real error = pH_ref - g->pH_Pa;
     if (!svsdp_finite(error)) {

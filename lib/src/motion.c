@@ -64,12 +64,12 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
         motion_invalid(state, out);
         return;
     }
-    svsdp_motion_core(p, dec, state, g, in, out);
+    svsdp_internal_motion_core(p, dec, state, g, in, out);
 }
 
-void svsdp_motion_core(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
-                       svsdp_motion_state_t *state, const svsdp_w2_t *g, const svsdp_motion_inputs_t *in,
-                       svsdp_motion_outputs_t *out) {
+void svsdp_internal_motion_core(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
+                                svsdp_motion_state_t *state, const svsdp_w2_t *g, const svsdp_motion_inputs_t *in,
+                                svsdp_motion_outputs_t *out) {
     const svsdp_real ap = dec->area_a_m2;
     svsdp_real kad, cap;
     svsdp_motion_schedule(p, dec, g, &kad, &cap);
