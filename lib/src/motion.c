@@ -92,7 +92,15 @@ void svsdp_internal_motion_core(const svsdp_motion_params_t *p, const svsdp_deco
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;
     svsdp_pi_state_t pi = state->pi; /* committed below, with the rest of the state */
-    svsdp_pi_core(&p->position_pi, &pi, &pin, &pout);
+    /* the error and dt_s are checked above; the limits are the params'
+     * (checked at init) or the last output (finite when committed): finite
+     * unless a caller wrote them since, and then the PI holds as its own
+     * checks would have it */
+    if (in->pi_hold == 0 || svsdp_finite(state->pi.out)) {
+        svsdp_pi_core(&p->position_pi, &pi, &pin, &pout);
+    } else {
+        svsdp_pi_hold(&pi, &pout);
+    }
 
     /* static load: the load pressure beyond the friction-and-inertia
      * feed-forward, low-passed with load_time_constant_s while the
