@@ -70,12 +70,13 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
 void svsdp_internal_motion_core(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
                                 svsdp_motion_state_t *state, const svsdp_w2_t *g, const svsdp_motion_inputs_t *in,
                                 svsdp_motion_outputs_t *out) {
+    /* (first: no other value is live across the libm call) */
+    const svsdp_real th = svsdp_tanh(in->v_ref_mps / p->friction_velocity_mps);
     const svsdp_real ap = dec->area_a_m2;
     svsdp_real kad, cap;
     svsdp_motion_schedule(p, dec, g, &kad, &cap);
 
     /* Friction-and-inertia feed-forward and its rate (from the jerk). */
-    const svsdp_real th = svsdp_tanh(in->v_ref_mps / p->friction_velocity_mps);
     const svsdp_real force = p->moving_mass_kg * in->a_ref_mps2 + p->viscous_friction_Nspm * in->v_ref_mps +
                              p->coulomb_friction_N * th;
     const svsdp_real force_rate = p->moving_mass_kg * in->j_ref_mps3 + p->viscous_friction_Nspm * in->a_ref_mps2 +
