@@ -94,9 +94,9 @@ void svsdp_internal_motion_core(const svsdp_motion_params_t *p, const svsdp_deco
     svsdp_pi_outputs_t pout;
     svsdp_pi_state_t pi = state->pi; /* committed below, with the rest of the state */
     /* the error and dt_s are checked above; the limits are the params'
-     * (checked at init) or the last output (finite when committed): finite
-     * unless a caller wrote them since, and then the PI holds as its own
-     * checks would have it */
+     * (checked at init) or, held, the last output: finite when committed,
+     * and when a caller wrote a NaN there the PI holds, as its own checks
+     * had it */
     if (in->pi_hold == 0 || svsdp_finite(state->pi.out)) {
         svsdp_pi_core(&p->position_pi, &pi, &pin, &pout);
     } else {

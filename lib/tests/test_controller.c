@@ -481,6 +481,39 @@ static void no_valid_dt_while_enabled_is_safe_at_once(void **unused) {
     }
 }
 
+/* The controller checks the blocks' inputs once and calls their unchecked
+ * cores (lib/src/block_cores.h); a value it does not check there, written
+ * into the state by a caller, still ends the control as the blocks' own
+ * checks did: CONTROL_INVALID, STOP 0, safe commands in the same cycle.
+ * The reference's jerk (an input of the motion block only) and the held
+ * limit of the position PI (its last output, the limit while the pressure
+ * limit acts). */
+static void a_nan_written_into_the_state_is_safe_at_once(void **unused) {
+    (void)unused;
+    for (int which = 0; which < 2; ++which) {
+        rig_t r;
+        rig_init(&r);
+        to_cruise(&r);
+        if (which == 0) {
+            r.s.reference.j_mps3 = (svsdp_real)NAN; /* not an output: the motion block's only */
+        } else {
+            r.s.pressure_limited = 1;
+            r.s.motion.pi.out = (svsdp_real)NAN;
+        }
+        step(&r, SVSDP_REQUEST_NONE, SVSDP_R(0.0));
+        assert_int_equal(r.out.state, SVSDP_STATE_FAULT);
+        assert_true((r.out.faults & SVSDP_FAULT_CONTROL_INVALID) != 0u);
+        /* the commands safe (the references stay this cycle's, as for
+         * any CONTROL_INVALID of a block) */
+        assert_int_equal(r.out.drive_enable, 0);
+        assert_close(r.out.wm_ref_radps, 0.0, 0.0);
+        assert_close(r.out.valve_a_cmd, SAFE_A, 0.0);
+        assert_close(r.out.valve_b_cmd, SAFE_B, 0.0);
+        assert_close(r.out.ql_m3ps, 0.0, 0.0);
+        assert_close(r.out.qh_m3ps, 0.0, 0.0);
+    }
+}
+
 /* EXTERNAL (the caller's, STOP 1 in controller.yaml) from READY. */
 static void an_external_fault_stops_then_faults(void **unused) {
     (void)unused;
@@ -514,6 +547,7 @@ int main(void) {
         cmocka_unit_test(a_power_stage_that_never_reports_enabled_is_a_fault),
         cmocka_unit_test(a_nan_measurement_is_safe_at_once),
         cmocka_unit_test(no_valid_dt_while_enabled_is_safe_at_once),
+        cmocka_unit_test(a_nan_written_into_the_state_is_safe_at_once),
         cmocka_unit_test(an_external_fault_stops_then_faults),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
