@@ -128,7 +128,7 @@ lib: $(LIB_ARCHIVES)
 # Library objects: host (PIC, for cffi), sanitizer (unit tests), ARM.
 # The host objects are PIC but linked statically, never interposed:
 # -fno-semantic-interposition lets gcc inline a public function into its
-# callers in the same file (svsdp_w2_finite, svsdp_supervisor_drive_enabled).
+# callers in the same file (svsdp_motion_schedule, svsdp_level_reference).
 # -O3: 7 % fewer instructions per controller step than -O2, the same results
 # (no reassociation without -ffast-math). -fno-math-errno: sqrt is one
 # instruction without the errno branch, and gcc may share it between two

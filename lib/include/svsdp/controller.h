@@ -43,7 +43,15 @@
  *         load-hold valves first with the loops running from their frozen
  *         states and starts the move only when they are open. In DISABLED
  *         and FAULT the load-hold valves are closed: the load stays clamped.
- * Cost: O(1) per step; see `make bench` for instructions per step.
+ * Cost: O(1) per step; see `make bench` for instructions per step (1405 on
+ * the fig. 9 replay, x86-64, gcc 12). The blocks' input checks are made once
+ * per cycle here, at the controller's boundary: the measurements by the
+ * supervisor (SENSOR_INVALID), dt_s, W2 and each block's other inputs
+ * before its step; a block then runs without checking them again (its
+ * unchecked core), and one whose inputs fail runs its checked public step,
+ * so every input gives the outputs it gave with the checks in the blocks.
+ * The params are checked by svsdp_controller_init only (as before): after
+ * changing them, call it again.
  */
 #ifndef SVSDP_CONTROLLER_H
 #define SVSDP_CONTROLLER_H
