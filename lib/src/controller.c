@@ -4,7 +4,13 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "block_cores.h"
+#include "decoupler_core.h"
+#include "limit_core.h"
 #include "minmax.h"
+#include "supervisor_core.h"
+#include "trajectory_core.h"
+#include "valve_core.h"
 
 
 /* The trajectory and its reference at rest at x. */
@@ -191,6 +197,9 @@ static int read_move_limits(const svsdp_controller_params_t *p, const svsdp_cont
 /* Requests that touch the trajectory, applied after the supervisor accepted. */
 static svsdp_refusal_t handle_request(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
                                       const svsdp_controller_inputs_t *in, unsigned present) {
+    if (in->request == SVSDP_REQUEST_NONE) {
+        return SVSDP_REFUSAL_NONE; /* as the supervisor's answer, without the call */
+    }
     if (in->request == SVSDP_REQUEST_RESUME && s->supervisor.state == SVSDP_STATE_HOLD && s->trajectory.moving) {
         return SVSDP_REFUSAL_NOT_IN_THIS_STATE; /* the stop of the HOLD is still running */
     }
@@ -285,12 +294,13 @@ static void pressure_bounds(const svsdp_controller_params_t *p, const svsdp_w2_t
 }
 
 /* The lower bound of QH that keeps both valve flows within the capacity
- * margin, for the feasibility bound qh_max. */
-static svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
-                            svsdp_real pA_Pa, svsdp_real pB_Pa) {
+ * margin, for the feasibility bound qh_max; root_a and root_b are
+ * svsdp_valve_root_drop of pA and pB. */
+static inline svsdp_real qh_min_at(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real qh_max,
+                                   svsdp_real root_a, svsdp_real root_b) {
     const svsdp_real ah = g->alpha + g->h;
-    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pA_Pa);
-    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow(&p->valve, SVSDP_R(1.0), pB_Pa);
+    const svsdp_real cap_a = p->valve_capacity_margin * svsdp_valve_flow_at(&p->valve, SVSDP_R(1.0), root_a);
+    const svsdp_real cap_b = p->valve_capacity_margin * svsdp_valve_flow_at(&p->valve, SVSDP_R(1.0), root_b);
     /* QAV = alpha/(alpha+H)^2 (qh_max - QH) <= cap_a and QBV = H QAV <= cap_b */
     return qh_max - ah * ah / g->alpha * svsdp_fmin(cap_a, cap_b / g->h);
 }
@@ -299,7 +309,8 @@ void svsdp_controller_qh_bounds(const svsdp_controller_params_t *p, svsdp_scm_st
                                 svsdp_real ql_m3ps, svsdp_real pA_Pa, svsdp_real pB_Pa, svsdp_real *qh_min_m3ps,
                                 svsdp_real *qh_max_m3ps) {
     const svsdp_real qh_max = svsdp_w1_qh_max(&p->decoupler, scm, g, ql_m3ps);
-    *qh_min_m3ps = qh_min_at(p, g, qh_max, pA_Pa, pB_Pa);
+    *qh_min_m3ps = qh_min_at(p, g, qh_max, svsdp_valve_root_drop(&p->valve, pA_Pa),
+                             svsdp_valve_root_drop(&p->valve, pB_Pa));
     *qh_max_m3ps = qh_max;
 }
 
@@ -419,8 +430,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     sup.compression_velocity_mps = SVSDP_R(0.0);
     /* W2 at the measurement: for the compression here and the control below */
     svsdp_w2_t g;
-    svsdp_decoupler_w2(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
-    if (s->supervisor.have_last && svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) {
+    svsdp_w2_inline(dec, in->x_m, in->pA_Pa, in->pB_Pa, &g);
+    const int dt_ok = svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0);
+    if (s->supervisor.have_last && dt_ok) {
         sup.compression_velocity_mps = g.volume_a_m3 / p->motion.bulk_modulus_Pa *
                                        (in->pA_Pa - s->supervisor.last_pA_Pa) / in->dt_s / dec->area_a_m2;
     }
@@ -445,8 +457,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     const int as_checked = in->request == SVSDP_REQUEST_NONE || out->refusal != (int32_t)SVSDP_REFUSAL_NONE;
     plan_stop(p, s);
 
-    const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && svsdp_finite(in->dt_s) &&
-                            in->dt_s > SVSDP_R(0.0);
+    const int measured_ok = (present & SVSDP_FAULT_SENSOR_INVALID) == 0u && dt_ok;
     /* a STOP 1 or STOP 2 reaction decelerates under control: only the
      * others stop the control at once */
     const unsigned stop0_present = present & ~(p->supervisor.stop1_faults | p->supervisor.stop2_faults);
@@ -460,7 +471,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         s->velocity_mps += in->dt_s / (p->motion.drive_lag_s + in->dt_s) * (v_raw - s->velocity_mps);
     }
     if (!measured_ok) {
-        svsdp_decoupler_w2(dec, s->hold_x_m, SVSDP_R(0.0), SVSDP_R(0.0), &g);
+        svsdp_w2_inline(dec, s->hold_x_m, SVSDP_R(0.0), SVSDP_R(0.0), &g);
     }
     out->pL_Pa = g.pL_Pa;
     out->pH_Pa = g.pH_Pa;
@@ -468,7 +479,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     int limited = 0;
     int force_ran = 0;
 
-    if (svsdp_supervisor_drive_enabled(&s->supervisor) && measured_ok && stop0_present == 0u) {
+    if (svsdp_drive_enabled_inline(&s->supervisor) && measured_ok && stop0_present == 0u) {
         /* the reference at the measurement time; the trajectory then
          * advances to the next cycle's time */
         if (s->supervisor.state == SVSDP_STATE_PRESSURIZING && !s->trajectory.moving) {
@@ -479,7 +490,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         const int in_force = s->supervisor.state == SVSDP_STATE_FORCE;
         /* a move yields to the pressure or load limit: its time stands still */
         if (!(s->pressure_limited != 0 && s->supervisor.state == SVSDP_STATE_TRACKING)) {
-            svsdp_trajectory_step(&p->trajectory, &s->trajectory, &tin, &s->reference);
+            svsdp_trajectory_step_inline(&p->trajectory, &s->trajectory, &tin, &s->reference);
         }
         advance_hold(p, s, !tout.moving && !s->trajectory.moving, in->dt_s);
         /* after advance_hold: the end of OPENING starts the resumed move */
@@ -503,6 +514,10 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             out->kad_m3psPa = SVSDP_R(0.0);
         } else {
             /* motion (or force): QL, within the load and pressure limits' bounds */
+            /* the blocks' input checks once (lib/src/block_cores.h): W2 for
+             * motion, W1 and level, x_m and dt_s by measured_ok; a failed check
+             * takes the checked step, for the same outputs */
+            const int g_finite = svsdp_w2_finite_inline(&g);
             svsdp_real ql, cap;
             unsigned block_flags;
             int load_limited = 0;
@@ -520,7 +535,11 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 min.dt_s = in->dt_s;
                 min.pi_hold = s->pressure_limited;
                 svsdp_motion_outputs_t mout;
-                svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
+                if (g_finite && svsdp_finite4(min.x_ref_m, min.v_ref_mps, min.a_ref_mps2, min.j_ref_mps3)) {
+                    svsdp_internal_motion_core(&p->motion, dec, &s->motion, &g, &min, &mout);
+                } else {
+                    svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
+                }
                 out->kad_m3psPa = mout.kad_m3psPa;
                 ql = mout.ql_m3ps;
                 cap = mout.capacitance_m3pPa;
@@ -547,9 +566,16 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
              * (svsdp_controller_qh_bounds, with W1 evaluated once: the SCM,
              * the speed and qh_max now, the valve flows for the QH below) */
             svsdp_w1_t w1;
-            svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            if (g_finite && svsdp_finite(ql)) {
+                svsdp_w1_core(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            } else {
+                svsdp_decoupler_w1(dec, &s->scm, &g, ql, SVSDP_R(0.0), &w1);
+            }
             const svsdp_real qh_max = isnan(w1.qh_max_m3ps) ? SVSDP_R(0.0) : w1.qh_max_m3ps; /* svsdp_w1_qh_max */
-            const svsdp_real qh_min = qh_min_at(p, &g, qh_max, in->pA_Pa, in->pB_Pa);
+            /* the valves' pressure drops, for their capacity here and their commands below */
+            const svsdp_real root_a = svsdp_valve_root_drop(&p->valve, in->pA_Pa);
+            const svsdp_real root_b = svsdp_valve_root_drop(&p->valve, in->pB_Pa);
+            const svsdp_real qh_min = qh_min_at(p, &g, qh_max, root_a, root_b);
             /* pressurizing strokes swing pL by twice the force they need
              * (friction at their speed, the mass at the acceleration limit):
              * the level keeps both chambers up on either stroke, not on this
@@ -565,15 +591,19 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             }
             svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s, spread};
             svsdp_level_outputs_t lout;
-            svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
+            if (g_finite && svsdp_finite4(qh_min, qh_max, spread, SVSDP_R(0.0)) && spread >= SVSDP_R(0.0)) {
+                svsdp_internal_level_core(&p->level, &s->level, &g, &lin, &lout);
+            } else {
+                svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
+            }
 
             /* W1, the speed limit and the valve inversion */
-            svsdp_w1_with_qh(&g, lout.qh_m3ps, &w1);
+            svsdp_w1_with_qh_inline(&g, lout.qh_m3ps, &w1);
             unsigned vflags = 0u;
-            out->valve_a_cmd = svsdp_valve_command(&p->valve, w1.q_av_m3ps, in->pA_Pa, &vflags);
-            out->valve_b_cmd = svsdp_valve_command(&p->valve, w1.q_bv_m3ps, in->pB_Pa, &vflags);
-            out->wm_ref_radps = svsdp_saturate(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
-                                               SVSDP_R(0.0), &vflags);
+            out->valve_a_cmd = svsdp_valve_command_at(&p->valve, w1.q_av_m3ps, in->pA_Pa, root_a, &vflags);
+            out->valve_b_cmd = svsdp_valve_command_at(&p->valve, w1.q_bv_m3ps, in->pB_Pa, root_b, &vflags);
+            out->wm_ref_radps = svsdp_saturate_inline(w1.wm_radps, -p->speed_limit_radps, p->speed_limit_radps,
+                                                      SVSDP_R(0.0), &vflags);
             out->ql_m3ps = ql;
             out->qh_m3ps = lout.qh_m3ps;
             out->qh_max_m3ps = qh_max;
@@ -589,7 +619,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             }
         }
     } else {
-        if (svsdp_supervisor_drive_enabled(&s->supervisor) && stop0_present == 0u) {
+        if (svsdp_drive_enabled_inline(&s->supervisor) && stop0_present == 0u) {
             present |= SVSDP_FAULT_CONTROL_INVALID; /* enabled but no valid dt: cannot control */
         }
         safe_outputs(p, out);
@@ -624,7 +654,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         s->hold_phase = SVSDP_HOLD_PHASE_OFF; /* a fault, stop or disable ends any hold */
     }
     out->hold_phase = s->hold_phase;
-    out->drive_enable = svsdp_supervisor_drive_enabled(&s->supervisor);
+    out->drive_enable = svsdp_drive_enabled_inline(&s->supervisor);
     if (!out->drive_enable) {
         safe_outputs(p, out);
         if (!svsdp_finite(out->x_ref_m)) {

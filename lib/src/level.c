@@ -4,7 +4,10 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "block_cores.h"
+#include "filter_core.h"
 #include "minmax.h"
+#include "pi_core.h"
 
 int svsdp_level_init(const svsdp_level_params_t *p, svsdp_level_state_t *state) {
     if (p == NULL || state == NULL) {
@@ -46,6 +49,11 @@ void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state,
         level_invalid(state, in, out);
         return;
     }
+    svsdp_internal_level_core(p, state, g, in, out);
+}
+
+void svsdp_internal_level_core(const svsdp_level_params_t *p, svsdp_level_state_t *state, const svsdp_w2_t *g,
+                               const svsdp_level_inputs_t *in, svsdp_level_outputs_t *out) {
     const svsdp_real pH_ref = svsdp_level_reference(p, g, in->pL_spread_Pa);
     const svsdp_real error = pH_ref - g->pH_Pa;
     if (!svsdp_finite(error)) {
@@ -58,7 +66,7 @@ void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state,
 
     svsdp_lowpass2_inputs_t fin = {out->error_Pa, in->dt_s};
     svsdp_lowpass2_outputs_t fout;
-    svsdp_lowpass2_step(&p->filter, &state->filter, &fin, &fout);
+    svsdp_lowpass2_core(&p->filter, &state->filter, &fin, &fout);
 
     /* gain scheduled with C_H(x): the same crossover at every position */
     const svsdp_real c_h = g->volume_a_m3 * (g->alpha + g->h) / p->bulk_modulus_Pa;
@@ -70,7 +78,7 @@ void svsdp_level_step(const svsdp_level_params_t *p, svsdp_level_state_t *state,
     pin.track = 0;
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;
-    svsdp_pi_step(&p->pi, &state->pi, &pin, &pout);
+    svsdp_pi_core(&p->pi, &state->pi, &pin, &pout);
     out->qh_m3ps = pout.out;
     out->flags |= pout.flags | (fout.flags & SVSDP_FLAG_INPUT_INVALID);
 }

@@ -4,7 +4,10 @@
 #include <stddef.h>
 
 #include "svsdp/limit.h"
+#include "block_cores.h"
+#include "limit_core.h"
 #include "minmax.h"
+#include "pi_core.h"
 
 static int positive(svsdp_real v) { return svsdp_finite(v) && v > SVSDP_R(0.0); }
 static int non_negative(svsdp_real v) { return svsdp_finite(v) && v >= SVSDP_R(0.0); }
@@ -61,12 +64,19 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
         motion_invalid(state, out);
         return;
     }
+    svsdp_internal_motion_core(p, dec, state, g, in, out);
+}
+
+void svsdp_internal_motion_core(const svsdp_motion_params_t *p, const svsdp_decoupler_params_t *dec,
+                                svsdp_motion_state_t *state, const svsdp_w2_t *g, const svsdp_motion_inputs_t *in,
+                                svsdp_motion_outputs_t *out) {
+    /* (first: no other value is live across the libm call) */
+    const svsdp_real th = svsdp_tanh(in->v_ref_mps / p->friction_velocity_mps);
     const svsdp_real ap = dec->area_a_m2;
     svsdp_real kad, cap;
     svsdp_motion_schedule(p, dec, g, &kad, &cap);
 
     /* Friction-and-inertia feed-forward and its rate (from the jerk). */
-    const svsdp_real th = svsdp_tanh(in->v_ref_mps / p->friction_velocity_mps);
     const svsdp_real force = p->moving_mass_kg * in->a_ref_mps2 + p->viscous_friction_Nspm * in->v_ref_mps +
                              p->coulomb_friction_N * th;
     const svsdp_real force_rate = p->moving_mass_kg * in->j_ref_mps3 + p->viscous_friction_Nspm * in->a_ref_mps2 +
@@ -83,7 +93,15 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     pin.track_value = SVSDP_R(0.0);
     svsdp_pi_outputs_t pout;
     svsdp_pi_state_t pi = state->pi; /* committed below, with the rest of the state */
-    svsdp_pi_step(&p->position_pi, &pi, &pin, &pout);
+    /* the error and dt_s are checked above; the limits are the params'
+     * (checked at init) or, held, the last output: finite when committed,
+     * and when a caller wrote a NaN there the PI holds, as its own checks
+     * had it */
+    if (in->pi_hold == 0 || svsdp_finite(state->pi.out)) {
+        svsdp_pi_core(&p->position_pi, &pi, &pin, &pout);
+    } else {
+        svsdp_pi_hold(&pi, &pout);
+    }
 
     /* static load: the load pressure beyond the friction-and-inertia
      * feed-forward, low-passed with load_time_constant_s while the
@@ -133,7 +151,7 @@ void svsdp_motion_step(const svsdp_motion_params_t *p, const svsdp_decoupler_par
     state->load_known = 1;
 
     out->flags = pout.flags & SVSDP_FLAG_SATURATED;
-    out->ql_m3ps = svsdp_saturate(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
+    out->ql_m3ps = svsdp_saturate_inline(ql, -p->ql_max_m3ps, p->ql_max_m3ps, SVSDP_R(0.0), &out->flags);
     out->error_m = pin.error;
     out->kad_m3psPa = kad;
     out->capacitance_m3pPa = cap;

@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "minmax.h"
+#include "supervisor_core.h"
 
 /* C99 static assertion: the number in the header is the set it names */
 typedef char svsdp_stop0_only_is_the_named_set
@@ -19,13 +20,13 @@ typedef char svsdp_stop0_only_is_the_named_set
     ((unsigned)(SVSDP_FAULT_FOLLOWING_ERROR | SVSDP_FAULT_PRESSURIZE_TIMEOUT | SVSDP_FAULT_DRIVE_NOT_READY | \
                 SVSDP_FAULT_POSITION_FROZEN | SVSDP_FAULT_SPEED_DEVIATION))
 
+/* v - v is 0 for a finite v and NaN for inf or NaN: one test for all */
 static int finite_all(const svsdp_real *v, int n) {
+    svsdp_real z = SVSDP_R(0.0);
     for (int i = 0; i < n; ++i) {
-        if (!svsdp_finite(v[i])) {
-            return 0;
-        }
+        z += v[i] - v[i];
     }
-    return 1;
+    return z == SVSDP_R(0.0);
 }
 
 static void reset_monitors(svsdp_supervisor_state_t *s) {
@@ -88,14 +89,7 @@ int svsdp_supervisor_init(const svsdp_supervisor_params_t *p, svsdp_supervisor_s
     return SVSDP_OK;
 }
 
-static int enabled(int32_t st) {
-    return st == SVSDP_STATE_PRESSURIZING || st == SVSDP_STATE_READY || st == SVSDP_STATE_TRACKING ||
-           st == SVSDP_STATE_HOLD || st == SVSDP_STATE_STOPPING || st == SVSDP_STATE_FORCE;
-}
-
-int svsdp_supervisor_drive_enabled(const svsdp_supervisor_state_t *s) {
-    return enabled(s->state) || (s->state == SVSDP_STATE_FAULT && s->fault_holding);
-}
+int svsdp_supervisor_drive_enabled(const svsdp_supervisor_state_t *s) { return svsdp_drive_enabled_inline(s); }
 
 svsdp_stop_category_t svsdp_supervisor_reaction(const svsdp_supervisor_params_t *p, unsigned faults) {
     if ((faults & ~(p->stop1_faults | p->stop2_faults)) != 0u) {
@@ -107,9 +101,10 @@ svsdp_stop_category_t svsdp_supervisor_reaction(const svsdp_supervisor_params_t 
 /* The monitors with memory (drive power stage, speed model, position
  * cross-check, stuck sensors): advance them by this cycle's sample in s and
  * return the conditions they show. Used on a copy by check and on the state
- * by step, so that both see the same. */
-static unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
-                                 const svsdp_supervisor_inputs_t *in) {
+ * by step, so that both see the same. (inline: no call in the check, whose
+ * caller's live registers a call would spill) */
+static inline unsigned advance_monitors(const svsdp_supervisor_params_t *p, svsdp_supervisor_state_t *s,
+                                        const svsdp_supervisor_inputs_t *in) {
     unsigned f = 0u;
     const svsdp_real dt = (svsdp_finite(in->dt_s) && in->dt_s > SVSDP_R(0.0)) ? in->dt_s : SVSDP_R(0.0);
     const int drive_fresh = (in->stale & SVSDP_STALE_DRIVE) == 0u && svsdp_finite(in->wm_radps);
@@ -303,7 +298,7 @@ static svsdp_refusal_t stop_request(svsdp_supervisor_state_t *s, int32_t request
     case SVSDP_REQUEST_QUICK_STOP:
         if (st == SVSDP_STATE_FAULT) {
             s->fault_holding = 0;
-        } else if (enabled(st)) {
+        } else if (svsdp_state_enabled(st)) {
             begin_stop(s, SVSDP_STOP_1, 0);
         }
         break;
