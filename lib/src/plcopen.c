@@ -9,7 +9,7 @@ enum { FB_IDLE = 0, FB_BUSY = 1, FB_DONE = 2, FB_ABORTED = 3, FB_ERROR = 4, FB_H
 static void clear_command(svsdp_mc_command_t *c) {
     c->kind = SVSDP_MC_CMD_NONE;
     c->id = 0u;
-    c->position_m = c->v_max_mps = c->a_max_mps2 = c->j_max_mps3 = SVSDP_R(0.0);
+    c->position_m = c->v_max_mps = c->a_max_mps2 = c->j_max_mps3 = c->force_N = SVSDP_R(0.0);
 }
 
 static unsigned new_id(svsdp_mc_axis_t *ax) {
@@ -46,6 +46,14 @@ int svsdp_mc_axis_init(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax, 
     ax->reset_id = 0u;
     ax->reset_phase = SVSDP_MC_PHASE_NONE;
     ax->reset_error_id = 0u;
+    ax->force_min_N = p->force.force_min_N;
+    ax->force_max_N = p->force.force_max_N;
+    ax->force_rate_Nps = p->force.rate_max_Nps;
+    ax->force_rate_change_Nps2 = p->force.rate_change_Nps2;
+    ax->force_N = SVSDP_R(0.0);
+    ax->flags = 0u;
+    ax->load_limit_active = 0;
+    ax->load_limit_N = SVSDP_R(0.0);
     return SVSDP_OK;
 }
 
@@ -64,6 +72,11 @@ static int32_t axis_state(const svsdp_mc_axis_t *ax) {
     }
     if (ax->stop_id != 0u) {
         return SVSDP_MC_STATE_STOPPING;
+    }
+    if (ax->pending.kind == SVSDP_MC_CMD_LOAD ||
+        (ax->pending.kind == SVSDP_MC_CMD_NONE &&
+         (st == SVSDP_STATE_FORCE || (ax->motion.kind == SVSDP_MC_CMD_LOAD && in_progress(ax->motion_phase))))) {
+        return SVSDP_MC_STATE_SYNCHRONIZED_MOTION; /* Part 6: the load blocks */
     }
     if (ax->pending.kind != SVSDP_MC_CMD_NONE || in_progress(ax->motion_phase) || st == SVSDP_STATE_TRACKING ||
         st == SVSDP_STATE_STOPPING) {
@@ -86,8 +99,38 @@ static void abort_motion(svsdp_mc_axis_t *ax) {
     }
 }
 
-/* What the axis step asked the controller for, to route its refusal. */
+/* What the axis step asked the controller for, to route its refusal
+ * (ISSUED_MOVE: the command in control's request: MOVE, FORCE or RELEASE). */
 enum { ISSUED_NONE, ISSUED_ENABLE, ISSUED_RESET, ISSUED_MOVE };
+
+/* Part 6: the request for the command in control while it prepares, when it
+ * is MC_LoadControl's or the controller is in FORCE. FORCE is taken from
+ * READY, TRACKING, HOLD and FORCE (bumpless, a new setpoint in FORCE); out
+ * of FORCE a move switches straight to position control and MC_Halt is a
+ * RELEASE (READY holding the actual position). While a stop runs
+ * (STOPPING) the command waits. */
+static int fluid_request(const svsdp_mc_axis_t *ax, int32_t st, svsdp_controller_inputs_t *in) {
+    if (st == SVSDP_STATE_STOPPING) {
+        return ISSUED_NONE;
+    }
+    switch (ax->motion.kind) {
+    case SVSDP_MC_CMD_LOAD:
+        in->request = SVSDP_REQUEST_FORCE;
+        in->force_N = ax->motion.force_N;
+        break;
+    case SVSDP_MC_CMD_MOVE:
+        in->request = SVSDP_REQUEST_MOVE;
+        in->target_m = ax->motion.position_m;
+        in->move_v_max_mps = ax->motion.v_max_mps;
+        in->move_a_max_mps2 = ax->motion.a_max_mps2;
+        in->move_j_max_mps3 = ax->motion.j_max_mps3;
+        break;
+    default:
+        in->request = SVSDP_REQUEST_RELEASE;
+        break;
+    }
+    return ISSUED_MOVE;
+}
 
 void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax, svsdp_controller_inputs_t *in,
                         svsdp_controller_outputs_t *out) {
@@ -95,6 +138,9 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
     in->request = SVSDP_REQUEST_NONE;
     in->target_m = SVSDP_R(0.0);
     in->move_v_max_mps = in->move_a_max_mps2 = in->move_j_max_mps3 = SVSDP_R(0.0);
+    in->force_N = SVSDP_R(0.0);
+    in->load_limit_active = ax->load_limit_active;
+    in->load_limit_N = ax->load_limit_N;
     const int32_t st = ax->ctrl_state;
     int issued = ISSUED_NONE;
     if (!ax->power_enable) {
@@ -122,7 +168,9 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
             clear_command(&ax->pending);
         }
         if (ax->motion_phase == SVSDP_MC_PHASE_PREPARING) {
-            if (st == SVSDP_STATE_TRACKING) {
+            if (ax->motion.kind == SVSDP_MC_CMD_LOAD || st == SVSDP_STATE_FORCE) {
+                issued = fluid_request(ax, st, in);
+            } else if (st == SVSDP_STATE_TRACKING) {
                 in->request = SVSDP_REQUEST_STOP; /* rest-to-rest: stop the running move first */
             } else if (st == SVSDP_STATE_READY && ax->motion.kind == SVSDP_MC_CMD_MOVE) {
                 in->request = SVSDP_REQUEST_MOVE;
@@ -159,6 +207,11 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
     default:
         break;
     }
+    if (ax->motion.kind == SVSDP_MC_CMD_LOAD && ax->motion_phase == SVSDP_MC_PHASE_RUNNING &&
+        now != SVSDP_STATE_FORCE && out->faults == 0u) {
+        ax->motion_phase = SVSDP_MC_PHASE_ERROR; /* the controller left FORCE itself: the lost-contact stop */
+        ax->motion_error_id = SVSDP_MC_ERR_CONTACT_LOST;
+    }
     if (ax->motion_phase == SVSDP_MC_PHASE_RUNNING && now == SVSDP_STATE_READY) {
         ax->motion_phase = SVSDP_MC_PHASE_DONE;
     }
@@ -186,6 +239,8 @@ void svsdp_mc_axis_step(const svsdp_controller_params_t *p, svsdp_mc_axis_t *ax,
     ax->drive_enabled = out->drive_enable;
     ax->x_m = in->x_m;
     ax->x_set_m = out->x_ref_m;
+    ax->force_N = out->force_N;
+    ax->flags = out->flags;
 }
 
 /* ---- Execute blocks ------------------------------------------------------ */
@@ -441,7 +496,8 @@ void svsdp_mc_read_status(const svsdp_mc_axis_t *ax, svsdp_mc_read_status_t *fb)
     fb->stopping = s == SVSDP_MC_STATE_STOPPING;
     fb->standstill = s == SVSDP_MC_STATE_STANDSTILL;
     fb->discrete_motion = s == SVSDP_MC_STATE_DISCRETE_MOTION;
-    fb->homing = fb->continuous_motion = fb->synchronized_motion = 0;
+    fb->synchronized_motion = s == SVSDP_MC_STATE_SYNCHRONIZED_MOTION;
+    fb->homing = fb->continuous_motion = 0;
 }
 
 void svsdp_mc_read_actual_position(const svsdp_mc_axis_t *ax, svsdp_mc_read_actual_position_t *fb) {
@@ -464,6 +520,72 @@ void svsdp_mc_read_axis_error(const svsdp_mc_axis_t *ax, svsdp_mc_read_axis_erro
 
 const char *svsdp_mc_state_name(int state) {
     static const char *const names[SVSDP_MC_STATE_COUNT] = {"Disabled", "Standstill", "DiscreteMotion", "Stopping",
-                                                            "ErrorStop"};
+                                                            "ErrorStop", "SynchronizedMotion"};
     return (state >= 0 && state < SVSDP_MC_STATE_COUNT) ? names[state] : "?";
+}
+
+/* ---- Fluid power (PLCopen Part 6) ----------------------------------------- */
+
+/* A ramp input: 0 (the configured value) or exactly it (the controller's
+ * setpoint ramp has one rate and one rate-change limit). */
+static int ramp_ok(svsdp_real v, svsdp_real configured) {
+    return v == SVSDP_R(0.0) || v == configured;
+}
+
+/* Check MC_LoadControl's inputs and post its command; FB_BUSY or FB_ERROR. */
+static void start_load(svsdp_mc_axis_t *ax, svsdp_mc_load_control_t *fb) {
+    const svsdp_real load = fb->load_N, window = fb->in_load_window_N;
+    unsigned why = motion_refused(ax, fb->buffer_mode);
+    if (why == 0u) {
+        if (!svsdp_finite(load) || load < ax->force_min_N || load > ax->force_max_N) {
+            why = SVSDP_MC_ERR_LOAD;
+        } else if (!ramp_ok(fb->load_ramp_Nps, ax->force_rate_Nps) ||
+                   !ramp_ok(fb->load_ramp_derivative_Nps2, ax->force_rate_change_Nps2)) {
+            why = SVSDP_MC_ERR_LOAD_RAMP;
+        } else if (!svsdp_finite(window) || window < SVSDP_R(0.0)) {
+            why = SVSDP_MC_ERR_LOAD_WINDOW;
+        }
+    }
+    if (why != 0u) {
+        fail(&fb->st, &fb->error_id, why);
+        return;
+    }
+    const svsdp_real fraction = SVSDP_R(0.02) * (load < SVSDP_R(0.0) ? -load : load);
+    const svsdp_real floor_N = SVSDP_R(0.002) * ax->force_max_N;
+    fb->load_set_N = load;
+    fb->window_set_N = window > SVSDP_R(0.0) ? window : (fraction > floor_N ? fraction : floor_N);
+    svsdp_mc_command_t *c = &ax->pending; /* a command posted earlier in this cycle is aborted */
+    clear_command(c);
+    c->kind = SVSDP_MC_CMD_LOAD;
+    c->id = fb->st.id = new_id(ax);
+    c->force_N = load;
+    fb->st.phase = FB_BUSY;
+}
+
+void svsdp_mc_load_control(svsdp_mc_axis_t *ax, svsdp_mc_load_control_t *fb) {
+    if (exec_begin(&fb->st, fb->execute)) {
+        start_load(ax, fb);
+    }
+    track_motion(ax, &fb->st, &fb->error_id); /* never Done: it holds the force until aborted */
+    fb->busy = fb->st.phase == FB_BUSY;
+    fb->active = fb->busy && ax->motion.id == fb->st.id;
+    fb->command_aborted = fb->st.phase == FB_ABORTED;
+    fb->error = fb->st.phase == FB_ERROR;
+    if (!fb->error) {
+        fb->error_id = 0u;
+    }
+    const svsdp_real e = ax->force_N - fb->load_set_N;
+    fb->in_load = fb->active && ax->motion_phase == SVSDP_MC_PHASE_RUNNING && e <= fb->window_set_N &&
+                  -e <= fb->window_set_N;
+}
+
+void svsdp_mc_limit_load(svsdp_mc_axis_t *ax, svsdp_mc_limit_load_t *fb) {
+    const int on = fb->enable != 0;
+    const int ok = svsdp_finite(fb->limit_N) && fb->limit_N >= SVSDP_R(0.0);
+    ax->load_limit_active = on;
+    ax->load_limit_N = ok ? fb->limit_N : SVSDP_R(0.0); /* invalid: the safe side, the motion yields to any load */
+    fb->error = on && !ok;
+    fb->error_id = fb->error ? (unsigned)SVSDP_MC_ERR_LOAD_LIMIT : 0u;
+    fb->busy = on && ok;
+    fb->active = fb->busy && (ax->flags & (unsigned)SVSDP_FLAG_LOAD_LIMITED) != 0u;
 }

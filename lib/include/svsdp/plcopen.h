@@ -2,8 +2,10 @@
  * svsdp/plcopen.h - PLCopen Motion Control (Part 1) function blocks over the
  * drive controller (svsdp/controller.h): MC_Power, MC_Reset,
  * MC_MoveAbsolute, MC_MoveRelative, MC_Halt, MC_Stop, MC_ReadStatus,
- * MC_ReadActualPosition, MC_ReadAxisError. docs/plc.md: calling them cycle
- * by cycle, a worked example, the Structured Text declarations, sources.
+ * MC_ReadActualPosition, MC_ReadAxisError; and the fluid-power blocks of
+ * Part 6 over the controller's force control: MC_LoadControl, MC_LimitLoad.
+ * docs/plc.md: calling them cycle by cycle, a worked example, the
+ * Structured Text declarations, sources.
  *
  * The axis (svsdp_mc_axis_t, PLCopen's AXIS_REF) owns the controller's
  * state; the controller's params stay separate and constant. One PLC cycle:
@@ -25,10 +27,13 @@
  *   Stopping        from MC_Stop's rising edge until its stop has ended AND
  *                   its Execute is FALSE (motion commands are refused with
  *                   SVSDP_MC_ERR_STOPPING meanwhile);
+ *   SynchronizedMotion  MC_LoadControl is posted or runs, or the controller
+ *                   is in FORCE (Part 6's state diagram puts the load blocks
+ *                   there: the position follows the load);
  *   DiscreteMotion  a move or MC_Halt is posted or runs (TRACKING, or the
  *                   STOP 2 ramp a halt or an aborting move uses);
  *   Standstill      READY (or HOLD) otherwise.
- * Homing, ContinuousMotion and SynchronizedMotion do not exist here.
+ * Homing and ContinuousMotion do not exist here.
  *
  * Commands (BufferMode Aborting only; any other mode is refused with
  * SVSDP_MC_ERR_BUFFER_MODE): a newer motion command aborts the one in
@@ -53,6 +58,19 @@
  * with the configured limits: their Deceleration and Jerk must be 0 or
  * exactly the configured values. Anything else is refused with an ErrorID
  * naming the input; nothing is clamped.
+ *
+ * Fluid power (PLCopen Part 6, docs/plc.md "Fluid power"): MC_LoadControl
+ * is a motion command like a move (Aborting): it issues FORCE with its Load
+ * (bumpless from READY, TRACKING or another MC_LoadControl's FORCE, which
+ * changes the setpoint); it stays Busy and Active (never Done) until another
+ * motion command aborts it: a move (the controller switches to position
+ * control from FORCE at the actual position), MC_Halt (RELEASE: READY
+ * holding the actual position, the halt Done at once), MC_Stop (a STOP 2),
+ * power off. InLoad: the last measured force within its window of Load.
+ * The lost-contact monitor's stop is its Error, SVSDP_MC_ERR_CONTACT_LOST.
+ * MC_LimitLoad (an Enable block) sets the controller's load limit while
+ * Enable holds; a move that the limit holds stays Busy and Active, its
+ * trajectory paused, and is Done when it arrives.
  *
  * Block rules (PLCopen's general rules): Execute blocks start on a rising
  * edge and read their inputs then; Busy, Done, Error and CommandAborted are
@@ -88,9 +106,10 @@ typedef enum {
     SVSDP_MC_STATE_STANDSTILL = 1,
     SVSDP_MC_STATE_DISCRETE_MOTION = 2,
     SVSDP_MC_STATE_STOPPING = 3,
-    SVSDP_MC_STATE_ERRORSTOP = 4
+    SVSDP_MC_STATE_ERRORSTOP = 4,
+    SVSDP_MC_STATE_SYNCHRONIZED_MOTION = 5 /* force control (MC_LoadControl) */
 } svsdp_mc_state_t;
-#define SVSDP_MC_STATE_COUNT 5
+#define SVSDP_MC_STATE_COUNT 6
 
 /* MC_BufferMode, numbered as PLCopen's (and TwinCAT's, CODESYS's) enum. */
 typedef enum {
@@ -119,7 +138,12 @@ enum {
     SVSDP_MC_ERR_STOPPING = 9,         /* MC_Stop locks the axis (Stopping) */
     SVSDP_MC_ERR_ERRORSTOP = 10,       /* the axis is in ErrorStop: MC_Reset first */
     SVSDP_MC_ERR_STOP_ACTIVE = 11,     /* another MC_Stop instance already locks the axis */
-    SVSDP_MC_ERR_TARGET_BEYOND_LIMIT = 12 /* the target is outside the software end limits */
+    SVSDP_MC_ERR_TARGET_BEYOND_LIMIT = 12, /* the target is outside the software end limits */
+    SVSDP_MC_ERR_LOAD = 13,            /* MC_LoadControl Load NaN/inf or outside the force range (N) */
+    SVSDP_MC_ERR_LOAD_RAMP = 14,       /* LoadRamp or LoadRampDerivative neither 0 nor the configured value */
+    SVSDP_MC_ERR_LOAD_WINDOW = 15,     /* MC_LoadControl InLoad window < 0 or NaN/inf */
+    SVSDP_MC_ERR_CONTACT_LOST = 16,    /* the lost-contact monitor stopped force control (a STOP 2, no fault) */
+    SVSDP_MC_ERR_LOAD_LIMIT = 17       /* MC_LimitLoad Limit < 0 or NaN/inf (the axis then yields at 0 N) */
 };
 #define SVSDP_MC_ERR_REFUSAL 256
 #define SVSDP_MC_ERR_FAULT 65536
@@ -131,7 +155,8 @@ enum {
 typedef enum {
     SVSDP_MC_CMD_NONE = 0,
     SVSDP_MC_CMD_MOVE = 1,   /* to position_m with the limits */
-    SVSDP_MC_CMD_HALT = 2    /* a STOP 2 ramp that leaves the axis free */
+    SVSDP_MC_CMD_HALT = 2,   /* a STOP 2 ramp that leaves the axis free (RELEASE from FORCE) */
+    SVSDP_MC_CMD_LOAD = 3    /* force control at force_N (MC_LoadControl) */
 } svsdp_mc_command_kind_t;
 
 /* Where the command in control of the motion is. */
@@ -151,6 +176,7 @@ typedef struct {
     svsdp_real v_max_mps;          /* MOVE: limits, 0: the configured ones */
     svsdp_real a_max_mps2;
     svsdp_real j_max_mps3;
+    svsdp_real force_N;            /* LOAD: the setpoint, N, positive extending */
 } svsdp_mc_command_t;
 
 /* The axis (AXIS_REF): the controller's state and what the blocks share.
@@ -179,6 +205,13 @@ typedef struct {
     unsigned reset_id;                  /* the MC_Reset command posted, 0: none */
     int32_t reset_phase;                /* svsdp_mc_phase_t */
     unsigned reset_error_id;
+    /* fluid power (Part 6) */
+    svsdp_real force_min_N, force_max_N; /* the FORCE setpoint range (copied at init) */
+    svsdp_real force_rate_Nps, force_rate_change_Nps2; /* the setpoint ramp's limits (copied at init) */
+    svsdp_real force_N;                 /* the last step's piston force Ap pL, N */
+    unsigned flags;                     /* the last step's SVSDP_FLAG_* */
+    int load_limit_active;              /* MC_LimitLoad at its last call: passed to the controller */
+    svsdp_real load_limit_N;            /* its limit, N (>= 0) */
 } svsdp_mc_axis_t;
 
 /* The state an Execute block keeps (zeroed: idle). */
@@ -250,6 +283,29 @@ typedef struct {
 } svsdp_mc_stop_t;
 
 typedef struct {
+    int execute;                /* in: rising edge: force control at Load */
+    svsdp_real load_N;          /* in: setpoint, N, positive extending, within the force range */
+    svsdp_real load_ramp_Nps;   /* in: 0 or the configured setpoint rate limit (force.rate_max_Nps) */
+    svsdp_real load_ramp_derivative_Nps2; /* in: 0 or the configured force.rate_change_Nps2 */
+    svsdp_real in_load_window_N; /* in: InLoad when |force - Load| <= this; 0: 2 % of |Load|,
+                                    at least 0.2 % of the force range's maximum */
+    int32_t buffer_mode;        /* in: svsdp_mc_buffer_mode_t, Aborting only */
+    int in_load, busy, active, command_aborted, error; /* out */
+    unsigned error_id;          /* out */
+    svsdp_real load_set_N, window_set_N; /* internal: Load and the window at the rising edge */
+    svsdp_mc_exec_state_t st;
+} svsdp_mc_load_control_t;
+
+typedef struct {
+    int enable;                 /* in: TRUE: limit |force| to limit_N during moves (level) */
+    svsdp_real limit_N;         /* in: >= 0, N (read every call) */
+    int busy;                   /* out: the limit is armed (Enable, no error) */
+    int active;                 /* out: the limit holds the motion now (SVSDP_FLAG_LOAD_LIMITED) */
+    int error;                  /* out: Limit invalid: the axis yields at 0 N meanwhile */
+    unsigned error_id;          /* out */
+} svsdp_mc_limit_load_t;
+
+typedef struct {
     int enable;                 /* in */
     int valid, busy, error;     /* out */
     unsigned error_id;          /* out */
@@ -299,6 +355,10 @@ void svsdp_mc_stop(svsdp_mc_axis_t *axis, svsdp_mc_stop_t *fb);
 void svsdp_mc_read_status(const svsdp_mc_axis_t *axis, svsdp_mc_read_status_t *fb);
 void svsdp_mc_read_actual_position(const svsdp_mc_axis_t *axis, svsdp_mc_read_actual_position_t *fb);
 void svsdp_mc_read_axis_error(const svsdp_mc_axis_t *axis, svsdp_mc_read_axis_error_t *fb);
+/* Fluid power (Part 6). MC_LimitLoad: one instance per axis (the last call
+ * in a cycle sets the limit). Cost O(1), like the others. */
+void svsdp_mc_load_control(svsdp_mc_axis_t *axis, svsdp_mc_load_control_t *fb);
+void svsdp_mc_limit_load(svsdp_mc_axis_t *axis, svsdp_mc_limit_load_t *fb);
 
 /* "Disabled", "Standstill", ... ("?" when unknown). */
 const char *svsdp_mc_state_name(int state);
