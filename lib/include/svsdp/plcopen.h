@@ -87,7 +87,7 @@
  * init: init it again if the params change. Cost: every block O(1), 30 to
  * 40 instructions; the axis step is one controller step and about 65
  * instructions more (x86-64, gcc -O2: MC_Power + MC_MoveAbsolute +
- * MC_ReadStatus + the axis step cost 196 instructions per cycle over the
+ * MC_ReadStatus + the axis step cost 205 instructions per cycle over the
  * bare controller step, `make bench`). No heap, no globals.
  */
 #ifndef SVSDP_PLCOPEN_H
@@ -148,10 +148,10 @@ enum {
 #define SVSDP_MC_ERR_REFUSAL 256
 #define SVSDP_MC_ERR_FAULT 65536
 
-/* What a posted command is (the axis's command slot). A new kind (e.g. the
- * fluid-power blocks MC_LimitLoad, MC_LoadControl) adds a value here, its
- * payload fields to svsdp_mc_command_t and its case in the axis step; the
- * other kinds do not change. */
+/* What a posted command is (the axis's command slot). A new kind adds a
+ * value here, its payload fields to svsdp_mc_command_t and its case in the
+ * axis step (as LOAD did: fluid_request in plcopen.c); the other kinds do
+ * not change. */
 typedef enum {
     SVSDP_MC_CMD_NONE = 0,
     SVSDP_MC_CMD_MOVE = 1,   /* to position_m with the limits */
