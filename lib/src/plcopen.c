@@ -73,16 +73,21 @@ static int32_t axis_state(const svsdp_mc_axis_t *ax) {
     if (ax->stop_id != 0u) {
         return SVSDP_MC_STATE_STOPPING;
     }
-    if (ax->pending.kind == SVSDP_MC_CMD_LOAD ||
-        (ax->pending.kind == SVSDP_MC_CMD_NONE &&
-         (st == SVSDP_STATE_FORCE || (ax->motion.kind == SVSDP_MC_CMD_LOAD && in_progress(ax->motion_phase))))) {
-        return SVSDP_MC_STATE_SYNCHRONIZED_MOTION; /* Part 6: the load blocks */
+    /* the command that will run, else the one running, else the controller's
+     * state; SynchronizedMotion for Part 6's load blocks and FORCE */
+    if (ax->pending.kind != SVSDP_MC_CMD_NONE) {
+        return ax->pending.kind == SVSDP_MC_CMD_LOAD ? SVSDP_MC_STATE_SYNCHRONIZED_MOTION
+                                                     : SVSDP_MC_STATE_DISCRETE_MOTION;
     }
-    if (ax->pending.kind != SVSDP_MC_CMD_NONE || in_progress(ax->motion_phase) || st == SVSDP_STATE_TRACKING ||
-        st == SVSDP_STATE_STOPPING) {
-        return SVSDP_MC_STATE_DISCRETE_MOTION;
+    if (st == SVSDP_STATE_FORCE) {
+        return SVSDP_MC_STATE_SYNCHRONIZED_MOTION;
     }
-    return SVSDP_MC_STATE_STANDSTILL;
+    if (in_progress(ax->motion_phase)) {
+        return ax->motion.kind == SVSDP_MC_CMD_LOAD ? SVSDP_MC_STATE_SYNCHRONIZED_MOTION
+                                                    : SVSDP_MC_STATE_DISCRETE_MOTION;
+    }
+    return st == SVSDP_STATE_TRACKING || st == SVSDP_STATE_STOPPING ? SVSDP_MC_STATE_DISCRETE_MOTION
+                                                                    : SVSDP_MC_STATE_STANDSTILL;
 }
 
 int32_t svsdp_mc_axis_state(const svsdp_mc_axis_t *ax) {
