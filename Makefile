@@ -139,10 +139,13 @@ lib: $(LIB_ARCHIVES)
 # instruction without the errno branch, and gcc may share it between two
 # calls with the same argument; the library never reads errno, the results
 # are the same (1537 -> 1521 instructions per controller step).
+# -fno-tree-vectorize: gcc's SLP packs the controller's scalar doubles into
+# vector registers and back (more instructions, more spills, the same
+# arithmetic): 1471 -> 1452 instructions per controller step.
 define LIB_RULES
 $(BUILD)/obj/$(1)/%.o: lib/src/%.c $(LIB_HDR) $(LIB_SRC_HDR)
 	@mkdir -p $$(dir $$@)
-	$(CC) $(LIB_WARN) -O3 -fPIC -fno-semantic-interposition -fno-math-errno $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
+	$(CC) $(LIB_WARN) -O3 -fPIC -fno-semantic-interposition -fno-math-errno -fno-tree-vectorize $(call real_flag,$(1)) -Ilib/include -c $$< -o $$@
 
 $(BUILD)/lib/libsvsdp_$(1).a: $(call lib_objs,$(1))
 	@mkdir -p $$(dir $$@)
