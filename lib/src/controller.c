@@ -12,6 +12,14 @@
 #include "trajectory_core.h"
 #include "valve_core.h"
 
+/* The force path out of line: inlined, its registers spill on the motion
+ * path every cycle too (1452 -> 1448 instructions per step). */
+#if defined(__GNUC__)
+#define SVSDP_OUT_OF_LINE __attribute__((noinline))
+#else
+#define SVSDP_OUT_OF_LINE
+#endif
+
 
 /* The trajectory and its reference at rest at x. */
 static void rest_at(const svsdp_controller_params_t *p, svsdp_controller_state_t *s, svsdp_real x) {
@@ -358,7 +366,7 @@ static svsdp_real hold_valve_cmd(const svsdp_controller_params_t *p, const svsdp
  * moves the piston (v: the measured velocity) is let through and only what
  * would build the load pressure beyond the limit is bounded. Returns the
  * side bounded (+1, -1) or 0. */
-static int load_bound(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real cap_m3pPa,
+SVSDP_OUT_OF_LINE static int load_bound(const svsdp_controller_params_t *p, const svsdp_w2_t *g, svsdp_real cap_m3pPa,
                       svsdp_real limit_N, svsdp_real v_mps, svsdp_real *ql) {
     const svsdp_real f = svsdp_finite(limit_N) && limit_N > SVSDP_R(0.0) ? limit_N : SVSDP_R(0.0);
     const svsdp_real ap = p->decoupler.area_a_m2;
@@ -378,7 +386,7 @@ static int load_bound(const svsdp_controller_params_t *p, const svsdp_w2_t *g, s
 
 /* FORCE: the force loop's load flow; the force outputs and the lost-contact
  * monitor's verdict. */
-static svsdp_real force_flow(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
+SVSDP_OUT_OF_LINE static svsdp_real force_flow(const svsdp_controller_params_t *p, svsdp_controller_state_t *s,
                              const svsdp_controller_inputs_t *in, const svsdp_w2_t *g, svsdp_real *cap_m3pPa,
                              int *contact_lost, unsigned *flags, svsdp_controller_outputs_t *out) {
     svsdp_real kad;
