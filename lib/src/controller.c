@@ -484,8 +484,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
     out->pL_Pa = g.pL_Pa;
     out->pH_Pa = g.pH_Pa;
     out->h = g.h;
+    /* the piston force; its reference is the force loop's in FORCE, else this */
+    out->force_N = out->force_ref_N = dec->area_a_m2 * g.pL_Pa;
     int limited = 0;
-    int force_ran = 0;
 
     if (svsdp_drive_enabled_inline(&s->supervisor) && measured_ok && stop0_present == 0u) {
         /* the reference at the measurement time; the trajectory then
@@ -528,10 +529,9 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             const int g_finite = svsdp_w2_finite_inline(&g);
             svsdp_real ql, cap;
             unsigned block_flags;
-            int load_limited = 0;
+            unsigned limit_flag = 0u; /* the bound that holds QL: the pressure limit's wins */
             if (in_force) {
                 ql = force_flow(p, s, in, &g, &cap, &sup.contact_lost, &block_flags, out);
-                force_ran = 1;
                 out->kad_m3psPa = SVSDP_R(0.0);
             } else {
                 svsdp_motion_inputs_t min;
@@ -554,7 +554,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 block_flags = mout.flags;
                 if (in->load_limit_active) {
                     limited = load_bound(p, &g, cap, in->load_limit_N, s->velocity_mps, &ql);
-                    load_limited = limited != 0;
+                    limit_flag = limited != 0 ? (unsigned)SVSDP_FLAG_LOAD_LIMITED : 0u;
                 }
             }
             svsdp_real ql_lo, ql_hi;
@@ -562,12 +562,12 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             if (ql > ql_hi) {
                 ql = ql_hi;
                 limited = 1;
-                load_limited = 0;
+                limit_flag = (unsigned)SVSDP_FLAG_PRESSURE_LIMITED;
             }
             if (ql < ql_lo) {
                 ql = ql_lo; /* both over the limit: B's bound wins (lower pressures on either side) */
                 limited = -1;
-                load_limited = 0;
+                limit_flag = (unsigned)SVSDP_FLAG_PRESSURE_LIMITED;
             }
 
             /* level: QH within the feasibility bound and the valve capacity
@@ -618,9 +618,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             out->pH_ref_Pa = lout.pH_ref_Pa;
             out->q_av_ref_m3ps = w1.q_av_m3ps;
             out->q_bv_ref_m3ps = w1.q_bv_m3ps;
-            out->flags |= block_flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID) |
-                          (limited != 0 && !load_limited ? (unsigned)SVSDP_FLAG_PRESSURE_LIMITED : 0u) |
-                          (load_limited ? (unsigned)SVSDP_FLAG_LOAD_LIMITED : 0u);
+            out->flags |= block_flags | lout.flags | (vflags & ~(unsigned)SVSDP_FLAG_INPUT_INVALID) | limit_flag;
             if (!svsdp_finite(w1.wm_radps) || !svsdp_finite(out->valve_a_cmd) || !svsdp_finite(out->valve_b_cmd) ||
                 ((block_flags | lout.flags | vflags) & SVSDP_FLAG_INPUT_INVALID) != 0u) {
                 present |= SVSDP_FAULT_CONTROL_INVALID;
@@ -638,10 +636,6 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
         out->pL_load_Pa = s->motion.pL_load_Pa;
     }
     s->pressure_limited = limited;
-    out->force_N = dec->area_a_m2 * g.pL_Pa;
-    if (!force_ran) {
-        out->force_ref_N = out->force_N;
-    }
 
     const int was_pressurizing = s->supervisor.state == SVSDP_STATE_PRESSURIZING;
     if (as_checked) {
