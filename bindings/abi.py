@@ -14,8 +14,7 @@ Usage:
       Compiles a C++ program that includes every header and takes the
       address of every function the library archive exports, links it
       against the archive and runs it: the headers declare them all, with C
-      linkage (extern "C"). Except svsdp_internal_*: the library's calls
-      from one of its files to another (lib/src/block_cores.h), no API.
+      linkage (extern "C").
 
 The structs and their fields come from the headers through cffi's parser
 (bindings/build_lib.py feeds it the headers in include order), so a new
@@ -303,18 +302,13 @@ def fields(args) -> int:
 
 # ---- C linkage: every exported function from C++ ----
 
-# the prefix of the library's own cross-file functions (lib/src/block_cores.h):
-# exported from the archive, declared in no public header
-INTERNAL = "svsdp_internal_"
-
 def cxx(args) -> int:
     include = pathlib.Path(args.include).resolve()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     nm = subprocess.run(["nm", "-g", "--defined-only", args.archive], capture_output=True, text=True, check=True)
     functions = sorted({line.split()[2] for line in nm.stdout.splitlines()
-                        if len(line.split()) == 3 and line.split()[1] == "T"
-                        and not line.split()[2].startswith(INTERNAL)})
+                        if len(line.split()) == 3 and line.split()[1] == "T"})
     if not functions:
         raise SystemExit(f"abi: {args.archive} exports no functions")
     source = out / "cxx_linkage.cpp"

@@ -6,8 +6,10 @@
 #include "svsdp/limit.h"
 #include "block_cores.h"
 #include "decoupler_core.h"
+#include "level_core.h"
 #include "limit_core.h"
 #include "minmax.h"
+#include "motion_core.h"
 #include "supervisor_core.h"
 #include "trajectory_core.h"
 #include "valve_core.h"
@@ -544,7 +546,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
                 min.pi_hold = s->pressure_limited;
                 svsdp_motion_outputs_t mout;
                 if (g_finite && svsdp_finite4(min.x_ref_m, min.v_ref_mps, min.a_ref_mps2, min.j_ref_mps3)) {
-                    svsdp_internal_motion_core(&p->motion, dec, &s->motion, &g, &min, &mout);
+                    svsdp_motion_core(&p->motion, dec, &s->motion, &g, &min, &mout);
                 } else {
                     svsdp_motion_step(&p->motion, dec, &s->motion, &g, &min, &mout);
                 }
@@ -600,7 +602,7 @@ void svsdp_controller_step(const svsdp_controller_params_t *p, svsdp_controller_
             svsdp_level_inputs_t lin = {qh_min, qh_max, in->dt_s, spread};
             svsdp_level_outputs_t lout;
             if (g_finite && svsdp_finite4(qh_min, qh_max, spread, SVSDP_R(0.0)) && spread >= SVSDP_R(0.0)) {
-                svsdp_internal_level_core(&p->level, &s->level, &g, &lin, &lout);
+                svsdp_level_core(&p->level, &s->level, &g, &lin, &lout);
             } else {
                 svsdp_level_step(&p->level, &s->level, &g, &lin, &lout);
             }
