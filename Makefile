@@ -227,7 +227,7 @@ ARM_OBJS := $(patsubst lib/src/%.c,$(BUILD)/arm/%.o,$(LIB_SRC))
 ARM_CALLGRAPHS := $(ARM_OBJS:.o=.ci)
 
 # one compile writes the object, its .su and its .ci
-$(BUILD)/arm/%.o $(BUILD)/arm/%.ci: lib/src/%.c $(LIB_HDR)
+$(BUILD)/arm/%.o $(BUILD)/arm/%.ci: lib/src/%.c $(LIB_HDR) $(LIB_SRC_HDR)
 	@mkdir -p $(dir $@)
 	$(ARM_CC) $(LIB_WARN) $(ARM_FLAGS) -g -fstack-usage -fcallgraph-info=su -Ilib/include -c $< -o $(@D)/$*.o
 
