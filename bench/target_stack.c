@@ -89,13 +89,14 @@ int main(void) {
         step = u > step ? u : step;
     }
     rig.in.pA_Pa = rig.in.pB_Pa = 35.0e5f;
+    rig.in.force_N = 1000.0f; /* FORCE's setpoint (read with that request only) */
     const struct {
         int32_t request;
         svsdp_real target_m;
         int cycles;
     } program[] = {{SVSDP_REQUEST_NONE, 0.0f, 1000},  {SVSDP_REQUEST_MOVE, 0.6f, 600}, {SVSDP_REQUEST_STOP, 0.0f, 500},
                    {SVSDP_REQUEST_MOVE, 0.3f, 600},   {SVSDP_REQUEST_HOLD, 0.0f, 500}, {SVSDP_REQUEST_RESUME, 0.0f, 300},
-                   {SVSDP_REQUEST_QUICK_STOP, 0.0f, 300}};
+                   {SVSDP_REQUEST_FORCE, 0.0f, 300},  {SVSDP_REQUEST_QUICK_STOP, 0.0f, 300}};
     for (size_t i = 0; i < sizeof program / sizeof program[0]; ++i) {
         uint32_t used = cycle(program[i].request, program[i].target_m);
         for (int k = 0; k < program[i].cycles; ++k) {
