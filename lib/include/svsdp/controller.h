@@ -63,7 +63,7 @@
  * loop's static-load estimate at the present load pressure and its
  * integrator at the load flow commanded last, so neither the position
  * reference nor the speed command jumps.
- * Cost: O(1) per step; see `make bench` for instructions per step (1405 on
+ * Cost: O(1) per step; see `make bench` for instructions per step (1389 on
  * the fig. 9 replay, x86-64, gcc 12). The blocks' input checks are made once
  * per cycle here, at the controller's boundary: the measurements by the
  * supervisor (SENSOR_INVALID), dt_s, W2 and each block's other inputs

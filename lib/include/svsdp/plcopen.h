@@ -85,9 +85,9 @@
  *
  * The axis copies the trajectory and target limits from the params at
  * init: init it again if the params change. Cost: every block O(1), 30 to
- * 45 instructions; the axis step is one controller step and about 65
+ * 50 instructions; the axis step is one controller step and about 65
  * instructions more (x86-64, gcc 12: MC_Power + MC_MoveAbsolute +
- * MC_ReadStatus + the axis step cost about 200 instructions per cycle over the
+ * MC_ReadStatus + the axis step cost about 204 instructions per cycle over the
  * bare controller step, `make bench`). No heap, no globals.
  */
 #ifndef SVSDP_PLCOPEN_H
