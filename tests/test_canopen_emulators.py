@@ -120,9 +120,10 @@ def test_base_node402_drives_the_drive_through_its_state_machine(networks):
         i = history.index("SWITCH ON DISABLED")
         assert history[i:i + 4] == ["SWITCH ON DISABLED", "READY TO SWITCH ON", "SWITCHED ON",
                                     "OPERATION ENABLED"]
-        assert wait_until(lambda: abs(node.tpdo_values[0x606C] * drive_mod.VELOCITY_UNIT_RADPS - target) < 0.5)
         assert node.rpdo[1]["Target velocity"].raw == 954930      # 100 rad/s = 954.930 rpm in 0.001 rpm
-        assert abs(node.tpdo_values[0x606C] - 954930) <= 5
+        # the emulated speed loop settles on the target (wait for it: a loaded machine slows its updates)
+        assert wait_until(lambda: abs(node.tpdo_values[0x606C] - 954930) <= 5, timeout_s=10.0), \
+            node.tpdo_values[0x606C]
         assert node.statusword & drive_mod.SW_TARGET_REACHED
         node.rpdo[1]["Target velocity"].raw = round(-50.0 / drive_mod.VELOCITY_UNIT_RADPS)
         assert wait_until(lambda: abs(drv.velocity_actual_radps + 50.0) < 0.5)

@@ -324,20 +324,29 @@ def test_the_runtimes_built_in_loopback_configuration_is_configs_cyclonedds_xml(
 def test_setpoints_arrive(client, start_echo):
     start_echo("--duration", "20", "--decimation", "10")
     assert client.wait_matched(10)
-    n = 40
-    for i in range(n):
-        client.send_setpoint(0.01 * i)
-        time.sleep(0.002)
-    deadline = time.monotonic() + 5
+    # The setpoint reader keeps the newest 8 (rt_dds.c SETPOINT_HISTORY: the
+    # newest win when the cycle falls behind), so a burst of at most 8 must
+    # arrive whole however long the machine stalls: 5 bursts of 8, each sent
+    # once the last one is counted.
+    n, burst = 40, 8
     last = None
-    while time.monotonic() < deadline:
-        tel = client.wait_telemetry(1, 0.2)
-        if tel:
-            last = tel[-1]
-            if last.x_ref_m >= n:
-                break
-        client.take_telemetry()
-    assert last is not None and last.x_ref_m == n, f"setpoints counted: {last and last.x_ref_m}"
+
+    def counted_at_least(count):
+        nonlocal last
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            tel = client.wait_telemetry(1, 0.2)
+            if tel:
+                last = tel[-1]
+                if last.x_ref_m >= count:
+                    return
+            client.take_telemetry()
+
+    for first in range(0, n, burst):
+        for i in range(first, first + burst):
+            client.send_setpoint(0.01 * i)
+        counted_at_least(first + burst)
+        assert last is not None and last.x_ref_m == first + burst, f"setpoints counted: {last and last.x_ref_m}"
     assert last.x_m == pytest.approx(0.01 * (n - 1))
     st = client.wait_for(lambda s: s.rx_frames == n, timeout_s=5)
     assert st.running
