@@ -386,7 +386,7 @@ runtime-test: $(RUNTIME_TEST_BINS)
 # `make fuzz` runs each FUZZ_SECONDS, `make test` FUZZ_SMOKE_SECONDS; the
 # corpora grow in build/fuzz/corpus/ from runtime/fuzz/seeds/ (and the
 # project's configs for the loader); crashes land in build/fuzz/crashes/.
-FUZZ_TARGETS := slcan commands config overrides canopen
+FUZZ_TARGETS := slcan commands config overrides canopen canopen_config
 FUZZ_SECONDS ?= 60
 FUZZ_SMOKE_SECONDS ?= 3
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
@@ -416,14 +416,22 @@ $(BUILD)/fuzz/fuzz_canopen: runtime/fuzz/fuzz_canopen.c $(CO_SRC) $(CO_HDR) | de
 	@mkdir -p $(dir $@)
 	clang $(FUZZ_FLAGS) -Iruntime/canopen/include $(filter %.c,$^) -o $@
 
-# the corpora: the seeds, and the configs with their selector byte (fuzz_config.c)
+$(BUILD)/fuzz/fuzz_canopen_config: runtime/fuzz/fuzz_canopen_config.c runtime/src/rt_canopen_config.c $(HOSTED_SRC) \
+		$(LIB_SRC) $(CO_SRC) $(RUNTIME_HDR) $(HOSTED_HDR) $(CO_HDR) | deps-apt
+	@mkdir -p $(dir $@)
+	clang $(FUZZ_FLAGS) -Iruntime/canopen/include $(filter %.c,$^) -lcyaml -lm -o $@
+
+# the corpora: the seeds, and the configs with their selector byte (fuzz_config.c, fuzz_canopen_config.c)
 FUZZ_CONFIG_SEEDS := runtime plant controller scenarios/fig9-tracking
-$(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) $(foreach f,$(FUZZ_CONFIG_SEEDS),configs/$(f).yaml)
+$(BUILD)/fuzz/.corpus: $(wildcard runtime/fuzz/seeds/*/*) $(foreach f,$(FUZZ_CONFIG_SEEDS),configs/$(f).yaml) \
+		configs/canopen.yaml tests/data/canopen-emulators.yaml
 	@for t in $(FUZZ_TARGETS); do mkdir -p $(BUILD)/fuzz/corpus/$$t; done
 	@for t in slcan commands overrides canopen; do cp runtime/fuzz/seeds/$$t/* $(BUILD)/fuzz/corpus/$$t/; done
 	@i=0; for f in $(FUZZ_CONFIG_SEEDS); do \
 	  { printf "\\$$(printf '%03o' $$i)"; cat configs/$$f.yaml; } > $(BUILD)/fuzz/corpus/config/seed-$$(basename $$f).yaml; \
 	  i=$$((i + 1)); done
+	@for f in configs/canopen.yaml tests/data/canopen-emulators.yaml; do \
+	  { printf '\000'; cat $$f; } > $(BUILD)/fuzz/corpus/canopen_config/seed-$$(basename $$f); done
 	@touch $@
 
 fuzz: all $(FUZZ_BINS) $(BUILD)/fuzz/.corpus
