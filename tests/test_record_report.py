@@ -5,6 +5,7 @@ recomputing the runtime's own summary from the log; bad input; a
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -19,7 +20,8 @@ from svsdp.analysis import report
 from svsdp.io import record
 from svsdp.io.dds_types import Command, Setpoint, Status, Telemetry
 
-RUN_S = 3.5          # the run stops while TRACKING the move (the stop ramp matters)
+RUN_S = 60.0         # at most: SIGTERM stops the run while TRACKING the move (the stop ramp matters),
+                     # whenever the commands got through (a fixed duration raced them on a loaded machine)
 PERIOD_S = 1e-3
 CHANNELS = {"/svsdp/telemetry": Telemetry, "/svsdp/status": Status, "/svsdp/command": Command,
             "/svsdp/setpoint": Setpoint}
@@ -51,7 +53,7 @@ def _wait_line(stream, prefix, timeout_s):
 @pytest.fixture(scope="module")
 def recorded_run(tmp_path_factory):
     """The recorder (`svsdp record --until-stopped`) started first,
-    then the runtime for RUN_S with telemetry every cycle, driven by DDS
+    then the runtime with telemetry every cycle, stopped by SIGTERM while tracking, driven by DDS
     commands (program_autostart false). The runtime does not wait for
     readers: the first few cycles (discovery) may be published before the
     recorder is matched. They are DISABLED cycles here: the drive is enabled
@@ -83,6 +85,9 @@ def recorded_run(tmp_path_factory):
         client.send_command("ENABLE")
         client.wait_for(lambda s: s.state_name == "READY", 10.0)
         client.send_command("MOVE_TO", 0.60)
+        client.wait_for(lambda s: s.state_name == "TRACKING", 10.0)
+        time.sleep(0.3)                      # well into the move (about 2 s long), its stop ramp to come
+        proc.send_signal(signal.SIGTERM)     # a controlled stop, as at the end of the duration
         stdout, stderr = proc.communicate(timeout=60)
         assert proc.returncode == 0, stdout + stderr
         rec_out, rec_err = rec.communicate(timeout=30)

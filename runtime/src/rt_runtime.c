@@ -468,5 +468,8 @@ void rt_run(rt_runtime_t *rt) {
             break; /* disabled, the safe outputs written */
         }
     }
+    /* the last cycle's overrun came after its snapshot: the final status
+     * must count what the summary counts */
+    publish_snapshot(rt, rt->cycles > 0u ? (double)(rt->cycles - 1u) * cfg->period_s : 0.0);
     atomic_store(&rt->finished, 1);
 }
