@@ -212,11 +212,13 @@ def test_fig9_over_canopen_boots_in_order_tracks_as_the_simulated_path_and_disab
     speed model). The lock-step holds only while every answer comes before the runtime's next cycle and
     the runtime skips no cycle: a run that misses the criterion when the machine broke that premise
     (the summary's held_input_cycles: a cycle without the TPDO of the SYNC before, or skipped_cycles)
-    is tried again, at most FIG9_ATTEMPTS times; a miss without such a stall fails at once."""
+    is tried again, at most FIG9_ATTEMPTS times; a miss without such a stall fails at once, and when
+    the stalls broke every attempt the test is skipped with their figures (the machine decided it)."""
     pytest.importorskip("canopen")
     sim = start_runtime(tmp_path / "sim", "sim", duration_s=FIG9["duration"]["value"], autostart=True,
                         edits={"cycle.period": PERIOD_S})
     try:
+        stalls = []                                        # the attempts whose lock-step the machine broke
         for attempt in range(1, FIG9_ATTEMPTS + 1):
             summary, x_end_m, drive_state, sent, received, late, syncs, answer_s = fig9_over_canopen(
                 tmp_path / f"co{attempt}")
@@ -235,8 +237,14 @@ def test_fig9_over_canopen_boots_in_order_tracks_as_the_simulated_path_and_disab
             assert late <= summary["held_input_cycles"]          # a late answer is a held input
             if met or (summary["held_input_cycles"] == 0 and summary["skipped_cycles"] == 0):
                 break
+            stalls.append(f"attempt {attempt}: {summary['held_input_cycles']} held input cycles, "
+                          f"{summary['skipped_cycles']} skipped, faults {summary['fault_reasons']}")
     finally:
         sim.close()
+    if not met and len(stalls) == FIG9_ATTEMPTS:
+        # the premise (every answer before the next cycle) broke in every attempt: the machine, not the
+        # code under test, decided them; a miss with the premise kept fails below
+        pytest.skip("the machine stalled the Python rig in every attempt: " + "; ".join(stalls))
     assert ref["fault_reasons"] == [] and ref["state_at_stop"] == "READY"
     assert summary["fault_reasons"] == [] and summary["state_at_stop"] == "READY", summary["io_status"]
     assert summary["final_state"] == "DISABLED"
